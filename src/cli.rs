@@ -1,0 +1,63 @@
+//! The command line: clap-derive definitions and dispatch to the nodes.
+//!
+//! Owns: argument names, help texts and exit codes. Exit codes: 0 success, 1 runtime
+//! failure (I/O, ...), 2 bad input (scene file, arguments), 3 a run ended in inelastic
+//! collapse.
+
+use crate::node;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// gran-node: freely cooling granular gases by event-driven MD, testing kinetic theory.
+#[derive(Debug, Parser)]
+#[command(name = "gran-node", version, about, long_about = None)]
+pub struct Cli {
+    /// What to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run event-driven MD of smooth inelastic hard disks on a scene (or suite) file.
+    ///
+    /// Every run of the scene runs in turn (or only `--run K`); each prints a one-line
+    /// summary. With `--out DIR`, each run also writes DIR/<scene>/md/run-K.csv (one
+    /// row per snapshot) and run-K.json (the run's report).
+    Md(node::md::MdArgs),
+    /// Benchmark the MD engine: collisions per CPU-second over whole runs.
+    ///
+    /// Runs run 0 of each scene (default: the paper scenes) with no observer attached
+    /// and prints collisions per CPU-second (user+sys of this process), events per
+    /// collision and memory per disk; `--csv F` appends the rows to a CSV file.
+    Bench(node::bench::BenchArgs),
+}
+
+/// Arguments shared by the nodes that read a scene.
+#[derive(Debug, clap::Args)]
+pub struct SceneArgs {
+    /// Scene or suite file (TOML).
+    #[arg(long, short = 's', value_name = "FILE")]
+    pub scene: PathBuf,
+    /// Run only replica K (0-based; its seed is derived from the scene seed and K).
+    #[arg(long, value_name = "K")]
+    pub run: Option<u32>,
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Md(a) => node::md::main(&a),
+        Command::Bench(a) => node::bench::main(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("gran-node: {e:#}");
+            ExitCode::from(node::exit_code(&e))
+        }
+    }
+}

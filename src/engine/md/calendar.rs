@@ -1,0 +1,262 @@
+//! The event calendar: one pending event per disk, O(1) amortised (Paul 2007 style).
+//!
+//! Owns: the order in which disks' events fire. Time is cut into buckets of fixed
+//! width; a circular array of `2^k` buckets covers the horizon, each bucket an unsorted
+//! doubly linked list of disks, and events beyond the horizon wait in an overflow list
+//! that is redistributed once per turn of the array. The current bucket holds a few
+//! events and is scanned linearly for its minimum. Removal is explicit (O(1)), so there
+//! are no stale entries: every disk is in the calendar at most once.
+
+use super::cells::NONE;
+
+/// Marker of "in the overflow list" in `slot`.
+const OVERFLOW: u32 = u32::MAX - 1;
+
+/// The calendar. Times are the engine's epoch times (start at 0, never negative).
+#[derive(Debug, Clone)]
+pub struct Calendar {
+    inv_width: f64,
+    mask: u64,
+    cur: u64,
+    len: usize,
+    overflow_len: usize,
+    heads: Vec<u32>,
+    overflow: u32,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    slot: Vec<u32>,
+    time: Vec<f64>,
+}
+
+impl Calendar {
+    /// An empty calendar for `particles` disks, `buckets` (rounded up to a power of
+    /// two) buckets of `width` time each.
+    pub fn new(particles: usize, buckets: usize, width: f64) -> Self {
+        let n = buckets.next_power_of_two().max(2);
+        Self {
+            inv_width: 1.0 / width,
+            mask: n as u64 - 1,
+            cur: 0,
+            len: 0,
+            overflow_len: 0,
+            heads: vec![NONE; n],
+            overflow: NONE,
+            next: vec![NONE; particles],
+            prev: vec![NONE; particles],
+            slot: vec![NONE; particles],
+            time: vec![f64::INFINITY; particles],
+        }
+    }
+
+    /// Empties the calendar and restarts it at time 0 with a new bucket width.
+    pub fn reset(&mut self, width: f64) {
+        self.inv_width = 1.0 / width;
+        self.cur = 0;
+        self.len = 0;
+        self.overflow_len = 0;
+        self.heads.fill(NONE);
+        self.overflow = NONE;
+        self.slot.fill(NONE);
+    }
+
+    /// Number of pending events.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when no event is pending.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Number of buckets.
+    pub fn buckets(&self) -> usize {
+        self.heads.len()
+    }
+
+    /// Bytes held (for the memory report).
+    pub fn bytes(&self) -> usize {
+        4 * self.heads.len() + 20 * self.next.len()
+    }
+
+    #[inline]
+    fn bucket_of(&self, t: f64) -> u64 {
+        // Saturating float-to-int cast: infinite times land far beyond the horizon.
+        ((t * self.inv_width) as u64).max(self.cur)
+    }
+
+    /// Schedules disk `i` at time `t` (it must not be scheduled already).
+    #[inline]
+    pub fn insert(&mut self, i: u32, t: f64) {
+        self.time[i as usize] = t;
+        let b = self.bucket_of(t);
+        if b - self.cur <= self.mask {
+            let s = (b & self.mask) as u32;
+            let h = self.heads[s as usize];
+            self.link(i, s, h);
+            self.heads[s as usize] = i;
+        } else {
+            let h = self.overflow;
+            self.link(i, OVERFLOW, h);
+            self.overflow = i;
+            self.overflow_len += 1;
+        }
+        self.len += 1;
+    }
+
+    #[inline]
+    fn link(&mut self, i: u32, s: u32, h: u32) {
+        self.slot[i as usize] = s;
+        self.next[i as usize] = h;
+        self.prev[i as usize] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = i;
+        }
+    }
+
+    /// Unschedules disk `i` if it is scheduled.
+    #[inline]
+    pub fn remove(&mut self, i: u32) {
+        let s = self.slot[i as usize];
+        if s == NONE {
+            return;
+        }
+        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else if s == OVERFLOW {
+            self.overflow = n;
+        } else {
+            self.heads[s as usize] = n;
+        }
+        if s == OVERFLOW {
+            self.overflow_len -= 1;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+        self.slot[i as usize] = NONE;
+        self.len -= 1;
+    }
+
+    /// Removes and returns the disk with the earliest event and its time.
+    #[inline]
+    pub fn pop(&mut self) -> Option<(u32, f64)> {
+        if self.len == 0 {
+            return None;
+        }
+        if self.len == self.overflow_len && !self.jump_to_overflow() {
+            return None;
+        }
+        loop {
+            let s = (self.cur & self.mask) as usize;
+            let mut k = self.heads[s];
+            if k != NONE {
+                let (mut best, mut bt) = (k, self.time[k as usize]);
+                k = self.next[k as usize];
+                while k != NONE {
+                    let t = self.time[k as usize];
+                    if t < bt {
+                        (best, bt) = (k, t);
+                    }
+                    k = self.next[k as usize];
+                }
+                self.remove(best);
+                return Some((best, bt));
+            }
+            self.advance();
+        }
+    }
+
+    /// With every event in the overflow list, jumps to the turn holding the earliest
+    /// one. False when that event never happens (all times infinite).
+    fn jump_to_overflow(&mut self) -> bool {
+        let mut k = self.overflow;
+        let mut tmin = f64::INFINITY;
+        while k != NONE {
+            tmin = tmin.min(self.time[k as usize]);
+            k = self.next[k as usize];
+        }
+        if !tmin.is_finite() {
+            return false;
+        }
+        // Every bucket is empty: land just before the turn boundary that holds the
+        // earliest event (or the next boundary), so that `advance` redistributes.
+        let turn = self.bucket_of(tmin) & !self.mask;
+        self.cur = turn.max((self.cur | self.mask) + 1) - 1;
+        self.advance();
+        true
+    }
+
+    /// Moves to the next bucket; at each full turn, pulls the overflow events that now
+    /// fall inside the horizon into their buckets.
+    fn advance(&mut self) {
+        self.cur += 1;
+        if self.cur & self.mask != 0 {
+            return;
+        }
+        let mut k = self.overflow;
+        self.overflow = NONE;
+        while k != NONE {
+            let n = self.next[k as usize];
+            self.slot[k as usize] = NONE;
+            self.len -= 1;
+            self.overflow_len -= 1;
+            let t = self.time[k as usize];
+            self.insert(k, t);
+            k = n;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn pops_in_time_order_with_removals_and_overflow() {
+        let n = 2000;
+        let mut cal = Calendar::new(n, 64, 0.01);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut pending = vec![None; n];
+        for i in 0..n {
+            // Times span 0..5, far beyond the 0.64 horizon: most start in overflow.
+            let t = rng.random::<f64>() * 5.0;
+            cal.insert(i as u32, t);
+            pending[i] = Some(t);
+        }
+        for i in (0..n).step_by(7) {
+            cal.remove(i as u32);
+            pending[i] = None;
+        }
+        let mut last = 0.0;
+        let mut popped = 0;
+        while let Some((i, t)) = cal.pop() {
+            assert!(t >= last, "out of order: {t} after {last}");
+            assert_eq!(pending[i as usize], Some(t));
+            pending[i as usize] = None;
+            last = t;
+            popped += 1;
+            // Re-schedule some disks later, as the engine does.
+            if popped % 3 == 0 && t < 4.0 {
+                let t2 = t + rng.random::<f64>();
+                cal.insert(i, t2);
+                pending[i as usize] = Some(t2);
+            }
+        }
+        assert!(pending.iter().all(|p| p.is_none()));
+        assert!(cal.is_empty());
+    }
+
+    #[test]
+    fn infinite_times_wait_in_overflow() {
+        let mut cal = Calendar::new(2, 4, 1.0);
+        cal.insert(0, f64::INFINITY);
+        cal.insert(1, 0.5);
+        assert_eq!(cal.pop(), Some((1, 0.5)));
+        assert_eq!(cal.len(), 1);
+        cal.remove(0);
+        assert_eq!(cal.pop(), None);
+    }
+}

@@ -1,0 +1,205 @@
+//! The two kinds of event, and prediction.
+//!
+//! Owns: what happens to the state when a disk leaves its cell or collides, and how a
+//! disk's next event is found (scan of neighbour cells for the earliest contact, and
+//! the exit from its own cell).
+
+use super::cells::{Dir, NONE};
+use super::collide::collide;
+use super::predict::{contact_time, exit_time, min_image};
+use super::report::Collapse;
+use super::Md;
+use crate::engine::{CollisionRecord, Observer};
+use glam::DVec2;
+
+impl Md {
+    /// Disk `i` leaves its cell.
+    pub(super) fn cross(&mut self, i: usize) {
+        self.counts.crossings += 1;
+        let now = self.now;
+        self.disks.advance(i, now);
+        let d = self.disks.cross_dir[i];
+        if self.grid.shift(i as u32, d) {
+            let l = self.p.box_side;
+            let r = &mut self.disks.kin[i].r;
+            match d {
+                Dir::East => r.x -= l,
+                Dir::West => r.x += l,
+                Dir::North => r.y -= l,
+                Dir::South => r.y += l,
+            }
+        }
+        if self.disks.candidate_valid(i) {
+            let face = self.grid.new_face(i as u32, d);
+            self.scan(i, &face);
+        } else {
+            self.forget(i);
+            let block = self.grid.block_of(i as u32);
+            self.scan(i, &block);
+        }
+        self.schedule(i);
+    }
+
+    /// The earliest event of disk `i` is a collision; returns the partner, or `None`
+    /// if the prediction went stale.
+    pub(super) fn collide_event(
+        &mut self,
+        i: usize,
+        obs: &mut impl Observer,
+        want: bool,
+    ) -> Option<usize> {
+        if !self.disks.candidate_valid(i) {
+            self.counts.invalidated += 1;
+            self.predict(i);
+            return None;
+        }
+        let j = self.disks.cand_partner[i] as usize;
+        let now = self.now;
+        self.cal.remove(j as u32);
+        self.disks.advance(i, now);
+        self.disks.advance(j, now);
+        let (ki, kj) = (self.disks.kin[i], self.disks.kin[j]);
+        let s = self.image(ki.r - kj.r).normalize();
+        let number = self.collisions + 1;
+        let alpha = self.restitution_for(i, j, number);
+        if want {
+            obs.on_collision(&self.record(i, j, s, alpha, number));
+        }
+        let o = collide(ki.v, kj.v, s, alpha);
+        self.disks.kin[i].v = o.vi;
+        self.disks.kin[j].v = o.vj;
+        self.ke -= o.loss;
+        self.collisions = number;
+        for p in [i, j] {
+            self.disks.count[p] = self.disks.count[p].wrapping_add(1);
+            self.disks.last_coll[p] = now;
+        }
+        self.predict(i);
+        self.predict(j);
+        Some(j)
+    }
+
+    fn record(&self, i: usize, j: usize, s: DVec2, alpha: f64, number: u64) -> CollisionRecord {
+        let n = self.disks.len() as f64;
+        let v0s = (2.0 * self.ke / n).sqrt();
+        CollisionRecord {
+            i: i as u32,
+            j: j as u32,
+            ci: self.disks.kin[i].v / v0s,
+            cj: self.disks.kin[j].v / v0s,
+            v0: v0s * self.scale,
+            sigma_hat: s,
+            time: self.time(),
+            tau: (number as f64 - self.warmup_collisions as f64) / n,
+            restitution: alpha,
+        }
+    }
+
+    /// Restitution for collision number `number` of the run between `i` and `j`:
+    /// 1 in the warm-up, 1 when the TC model fires, alpha otherwise.
+    fn restitution_for(&mut self, i: usize, j: usize, number: u64) -> f64 {
+        if number <= self.warmup_collisions || self.p.restitution == 1.0 {
+            return 1.0;
+        }
+        if let Some(tc) = self.p.knobs.tc {
+            let window = tc * self.mft;
+            let d = &self.disks;
+            if self.now - d.last_coll[i] < window || self.now - d.last_coll[j] < window {
+                self.tc_elastic += 1;
+                return 1.0;
+            }
+        }
+        self.p.restitution
+    }
+
+    /// Updates the collapse detector of both disks of the last collision.
+    pub(super) fn collapse_check(&mut self, i: usize, j: usize) -> Option<Collapse> {
+        let window = self.p.knobs.collapse_window * self.mft;
+        let limit = self.p.knobs.collapse_collisions;
+        for p in [i, j] {
+            let d = &mut self.disks;
+            if self.now - d.burst_start[p] > window {
+                d.burst_start[p] = self.now;
+                d.burst_count[p] = 0;
+            }
+            d.burst_count[p] += 1;
+            if d.burst_count[p] >= limit {
+                return Some(Collapse {
+                    disk: p as u32,
+                    collisions: d.burst_count[p],
+                    window_mft: self.p.knobs.collapse_window,
+                    tau: self.tau(),
+                    total_collisions: self.collisions,
+                });
+            }
+        }
+        None
+    }
+
+    /// Full re-prediction of disk `i` at `now`: forget its candidate, scan its 3x3
+    /// block, find its cell exit, schedule it.
+    pub(super) fn predict(&mut self, i: usize) {
+        self.disks.advance(i, self.now);
+        self.forget(i);
+        let block = self.grid.block_of(i as u32);
+        self.scan(i, &block);
+        self.schedule(i);
+    }
+
+    fn forget(&mut self, i: usize) {
+        self.disks.cand_time[i] = f64::INFINITY;
+        self.disks.cand_partner[i] = NONE;
+    }
+
+    /// Lowers disk `i`'s candidate to the earliest contact with any disk of `cells`.
+    /// Disk `i` must be at `now`.
+    fn scan(&mut self, i: usize, cells: &[u32]) {
+        let now = self.now;
+        let ki = self.disks.kin[i];
+        let (mut best, mut partner) = (self.disks.cand_time[i], self.disks.cand_partner[i]);
+        for &c in cells {
+            let mut k = self.grid.first(c);
+            while k != NONE {
+                if k as usize != i {
+                    let kk = self.disks.kin[k as usize];
+                    let dr = self.image(kk.at(now) - ki.r);
+                    let t = now + contact_time(dr, kk.v - ki.v);
+                    if t < best {
+                        (best, partner) = (t, k);
+                    }
+                }
+                k = self.grid.next(k);
+            }
+        }
+        if partner != self.disks.cand_partner[i] || best < self.disks.cand_time[i] {
+            self.disks.cand_time[i] = best;
+            self.disks.cand_partner[i] = partner;
+            self.disks.cand_count[i] = self.disks.count[partner as usize];
+        }
+    }
+
+    /// Finds disk `i`'s cell exit and puts its next event into the calendar.
+    fn schedule(&mut self, i: usize) {
+        let k = self.disks.kin[i];
+        let (cx, cy) = self.grid.xy(i as u32);
+        let l = self.grid.side;
+        let (tx, east) = exit_time(k.r.x, k.v.x, cx as f64 * l, (cx + 1) as f64 * l);
+        let (ty, north) = exit_time(k.r.y, k.v.y, cy as f64 * l, (cy + 1) as f64 * l);
+        let (dt, dir) = if tx <= ty {
+            (tx, if east { Dir::East } else { Dir::West })
+        } else {
+            (ty, if north { Dir::North } else { Dir::South })
+        };
+        self.disks.cross_time[i] = self.now + dt;
+        self.disks.cross_dir[i] = dir;
+        let t = self.disks.next_event(i).0;
+        self.cal.insert(i as u32, t);
+    }
+
+    /// Minimum image of a displacement.
+    #[inline]
+    pub(super) fn image(&self, d: DVec2) -> DVec2 {
+        let (l, h) = (self.p.box_side, self.half);
+        DVec2::new(min_image(d.x, l, h), min_image(d.y, l, h))
+    }
+}

@@ -1,0 +1,197 @@
+//! `gran-node md`: run the MD engine on a scene and summarise each run.
+//!
+//! Owns: the MD process until the transport exists: progress on a terminal, a one-line
+//! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
+
+use super::{load, progress, runs_of, EXIT_COLLAPSE};
+use crate::cli::SceneArgs;
+use crate::config::{EngineKind, Scene};
+use crate::engine::md::{Md, Outcome, RunReport};
+use crate::engine::{Control, Observer, Snapshot};
+use anyhow::Context;
+use indicatif::ProgressBar;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Arguments of `gran-node md`.
+#[derive(Debug, clap::Args)]
+pub struct MdArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Write DIR/<scene>/md/run-K.csv and run-K.json for every run.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+/// One row per snapshot.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Row {
+    /// Tau of the snapshot.
+    pub tau: f64,
+    /// Real time since the start of the run.
+    pub time: f64,
+    /// Binary collisions so far.
+    pub collisions: u64,
+    /// Temperature (T(0) = 1).
+    pub temperature: f64,
+    /// Kurtosis coefficient a2.
+    pub a2: f64,
+}
+
+/// Collects the snapshot rows and drives the progress bar.
+struct Collector {
+    rows: Vec<Row>,
+    bar: ProgressBar,
+    start: Instant,
+}
+
+impl Observer for Collector {
+    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+        self.rows.push(Row {
+            tau: s.tau,
+            time: s.time,
+            collisions: s.collisions,
+            temperature: s.temperature(),
+            a2: s.a2(),
+        });
+        let rate = s.collisions as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_message(format!("tau {:.1}, {:.0} k collisions/s", s.tau, rate / 1e3));
+        self.bar.inc(1);
+        Control::Continue
+    }
+    fn wants_collisions(&self) -> bool {
+        false
+    }
+}
+
+/// The JSON report of one run.
+#[derive(Debug, Serialize)]
+struct RunJson<'a> {
+    scene: &'a str,
+    run: u32,
+    seed: u64,
+    particles: usize,
+    outcome: String,
+    collisions: u64,
+    crossings: u64,
+    tau: f64,
+    time: f64,
+    temperature: f64,
+    tc_elastic_fraction: f64,
+    max_overlap: f64,
+    overlaps: u64,
+    wall_seconds: f64,
+    collisions_per_second: f64,
+}
+
+/// Runs `gran-node md`.
+pub fn main(a: &MdArgs) -> anyhow::Result<ExitCode> {
+    let scenes = load(&a.scene.scene, EngineKind::Md)?;
+    let mut code = ExitCode::SUCCESS;
+    for scene in &scenes {
+        for k in runs_of(scene, a.scene.run)? {
+            if !run_one(scene, k, a.out.as_deref())? {
+                code = ExitCode::from(EXIT_COLLAPSE);
+            }
+        }
+    }
+    Ok(code)
+}
+
+/// Runs replica `k`; false if it ended in collapse.
+fn run_one(scene: &Scene, k: u32, out: Option<&Path>) -> anyhow::Result<bool> {
+    let p = scene.md_params(k);
+    let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
+    let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
+    let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
+    let start = Instant::now();
+    let mut c = Collector { rows: Vec::new(), bar, start };
+    let report = md.run(&mut c);
+    c.bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    println!("{}", summary_line(scene, k, &report, wall));
+    if let Outcome::Collapsed(info) = report.outcome {
+        eprintln!("gran-node: {}: run {k}: {info}", scene.path.display());
+    }
+    if report.overlaps > 0 {
+        eprintln!(
+            "gran-node: warning: {} run {k}: {} overlapping pairs at snapshots, deepest {:e} sigma",
+            scene.name, report.overlaps, report.max_overlap
+        );
+    }
+    if let Some(dir) = out {
+        write_outputs(dir, scene, k, &report, &c.rows, wall)?;
+    }
+    Ok(!matches!(report.outcome, Outcome::Collapsed(_)))
+}
+
+fn outcome_name(o: &Outcome) -> &'static str {
+    match o {
+        Outcome::Completed => "completed",
+        Outcome::Stopped => "stopped",
+        Outcome::Collapsed(_) => "collapsed",
+        Outcome::Stalled => "stalled",
+    }
+}
+
+fn summary_line(scene: &Scene, k: u32, r: &RunReport, wall: f64) -> String {
+    format!(
+        "{} run {k} (seed {}): {} at tau {:.3}, {} collisions, T = {:.4e}, \
+         TC-elastic {:.3e}, overlaps {}, {:.1} s, {:.0} k collisions/s",
+        scene.name,
+        scene.run_seed(k),
+        outcome_name(&r.outcome),
+        r.tau,
+        r.events.collisions,
+        r.temperature,
+        r.tc_fraction(),
+        r.overlaps,
+        wall,
+        r.events.collisions as f64 / wall.max(1e-9) / 1e3
+    )
+}
+
+fn write_outputs(
+    dir: &Path,
+    scene: &Scene,
+    k: u32,
+    r: &RunReport,
+    rows: &[Row],
+    wall: f64,
+) -> anyhow::Result<()> {
+    let dir = dir.join(&scene.name).join("md");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv = dir.join(format!("run-{k}.csv"));
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
+    );
+    writeln!(f, "tau,time,collisions,temperature,a2")?;
+    for x in rows {
+        writeln!(f, "{},{},{},{},{}", x.tau, x.time, x.collisions, x.temperature, x.a2)?;
+    }
+    f.flush().with_context(|| format!("writing {}", csv.display()))?;
+    let json = RunJson {
+        scene: &scene.name,
+        run: k,
+        seed: scene.run_seed(k),
+        particles: scene.particles,
+        outcome: outcome_name(&r.outcome).to_string(),
+        collisions: r.events.collisions,
+        crossings: r.events.crossings,
+        tau: r.tau,
+        time: r.time,
+        temperature: r.temperature,
+        tc_elastic_fraction: r.tc_fraction(),
+        max_overlap: r.max_overlap,
+        overlaps: r.overlaps,
+        wall_seconds: wall,
+        collisions_per_second: r.events.collisions as f64 / wall.max(1e-9),
+    };
+    let path = dir.join(format!("run-{k}.json"));
+    std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

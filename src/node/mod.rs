@@ -1,0 +1,49 @@
+//! Process plumbing shared by the subcommands: loading scenes, exit codes, progress.
+//!
+//! Owns: everything between the command line and the engines (files, terminals).
+
+pub mod bench;
+pub mod md;
+mod progress;
+
+use crate::config::{self, ConfigError, EngineKind, Scene};
+use std::path::Path;
+
+/// Exit code for bad input (scene files, arguments).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code of a run that ended in inelastic collapse.
+pub const EXIT_COLLAPSE: u8 = 3;
+
+/// Maps an error to the process exit code: 2 for bad input, 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<ConfigError>().is_some() || e.downcast_ref::<BadInput>().is_some() {
+        EXIT_BAD_INPUT
+    } else {
+        1
+    }
+}
+
+/// An input problem found after the scene file was read (e.g. `--run` out of range).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// Loads the scenes of a scene or suite file, forcing `engine`.
+pub fn load(path: &Path, engine: EngineKind) -> anyhow::Result<Vec<Scene>> {
+    Ok(config::load(path)?.with_engine(engine).into_scenes())
+}
+
+/// The replica indices to run: `only` if given (checked against `runs`), else all.
+pub fn runs_of(scene: &Scene, only: Option<u32>) -> anyhow::Result<Vec<u32>> {
+    match only {
+        Some(k) if k >= scene.runs => Err(BadInput(format!(
+            "{}: --run {k} is out of range: scene.runs = {}, so K must be in 0..={}",
+            scene.path.display(),
+            scene.runs,
+            scene.runs - 1
+        ))
+        .into()),
+        Some(k) => Ok(vec![k]),
+        None => Ok((0..scene.runs).collect()),
+    }
+}
