@@ -1,3 +1,5 @@
 //! Integration tests: one binary, one module per area.
+mod cli;
 mod config_files;
-mod smoke;
+mod md_physics;
+mod util;

@@ -91,9 +91,17 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
             println!(
                 "{}: N = {}, n = {}, {} collisions (tau {:.0}), {:.3} M collisions/CPU-s, \
                  {:.2} s CPU, {:.2} s wall, {:.2} crossings/collision, {:.0} B/disk, {}^2 cells",
-                row.scene, row.particles, row.density, row.collisions, r.tau,
-                row.rate() / 1e6, row.cpu_seconds, row.wall_seconds,
-                row.crossings_per_collision, row.bytes_per_disk, row.cells
+                row.scene,
+                row.particles,
+                row.density,
+                row.collisions,
+                r.tau,
+                row.rate() / 1e6,
+                row.cpu_seconds,
+                row.wall_seconds,
+                row.crossings_per_collision,
+                row.bytes_per_disk,
+                row.cells
             );
             rows.push(row);
         }
@@ -106,16 +114,30 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
 
 fn append_csv(path: &PathBuf, rows: &[BenchRow]) -> std::io::Result<()> {
     let new = !path.exists();
-    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(path)?;
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)?;
     if new {
-        writeln!(f, "scene,particles,density,cells,collisions,crossings_per_collision,cpu_seconds,wall_seconds,collisions_per_cpu_second,bytes_per_disk")?;
+        writeln!(
+            f,
+            "scene,particles,density,cells,collisions,crossings_per_collision,cpu_seconds,wall_seconds,collisions_per_cpu_second,bytes_per_disk"
+        )?;
     }
     for r in rows {
         writeln!(
             f,
             "{},{},{},{},{},{},{},{},{},{}",
-            r.scene, r.particles, r.density, r.cells, r.collisions,
-            r.crossings_per_collision, r.cpu_seconds, r.wall_seconds, r.rate(), r.bytes_per_disk
+            r.scene,
+            r.particles,
+            r.density,
+            r.cells,
+            r.collisions,
+            r.crossings_per_collision,
+            r.cpu_seconds,
+            r.wall_seconds,
+            r.rate(),
+            r.bytes_per_disk
         )?;
     }
     Ok(())

@@ -3,7 +3,7 @@
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
 
-use super::{load, progress, runs_of, EXIT_COLLAPSE};
+use super::{EXIT_COLLAPSE, load, progress, runs_of};
 use crate::cli::SceneArgs;
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::{Md, Outcome, RunReport};
@@ -58,7 +58,11 @@ impl Observer for Collector {
             a2: s.a2(),
         });
         let rate = s.collisions as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
-        self.bar.set_message(format!("tau {:.1}, {:.0} k collisions/s", s.tau, rate / 1e3));
+        self.bar.set_message(format!(
+            "tau {:.1}, {:.0} k collisions/s",
+            s.tau,
+            rate / 1e3
+        ));
         self.bar.inc(1);
         Control::Continue
     }
@@ -108,7 +112,11 @@ fn run_one(scene: &Scene, k: u32, out: Option<&Path>) -> anyhow::Result<bool> {
     let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
     let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
     let start = Instant::now();
-    let mut c = Collector { rows: Vec::new(), bar, start };
+    let mut c = Collector {
+        rows: Vec::new(),
+        bar,
+        start,
+    };
     let report = md.run(&mut c);
     c.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
@@ -170,9 +178,14 @@ fn write_outputs(
     );
     writeln!(f, "tau,time,collisions,temperature,a2")?;
     for x in rows {
-        writeln!(f, "{},{},{},{},{}", x.tau, x.time, x.collisions, x.temperature, x.a2)?;
+        writeln!(
+            f,
+            "{},{},{},{},{}",
+            x.tau, x.time, x.collisions, x.temperature, x.a2
+        )?;
     }
-    f.flush().with_context(|| format!("writing {}", csv.display()))?;
+    f.flush()
+        .with_context(|| format!("writing {}", csv.display()))?;
     let json = RunJson {
         scene: &scene.name,
         run: k,

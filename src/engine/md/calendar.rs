@@ -60,11 +60,13 @@ impl Calendar {
     }
 
     /// Number of pending events.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.len
     }
 
     /// True when no event is pending.
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
@@ -220,11 +222,11 @@ mod tests {
         let mut cal = Calendar::new(n, 64, 0.01);
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
         let mut pending = vec![None; n];
-        for i in 0..n {
+        for (i, slot) in pending.iter_mut().enumerate() {
             // Times span 0..5, far beyond the 0.64 horizon: most start in overflow.
             let t = rng.random::<f64>() * 5.0;
             cal.insert(i as u32, t);
-            pending[i] = Some(t);
+            *slot = Some(t);
         }
         for i in (0..n).step_by(7) {
             cal.remove(i as u32);

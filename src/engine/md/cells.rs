@@ -214,11 +214,6 @@ impl Grid {
         out
     }
 
-    /// Number of cells.
-    pub fn cells(&self) -> usize {
-        self.head.len()
-    }
-
     /// Bytes held per disk and per cell (for the memory report).
     pub fn bytes(&self) -> usize {
         4 * (self.head.len() + 3 * self.next.len())

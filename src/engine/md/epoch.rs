@@ -6,8 +6,8 @@
 //! velocities multiplied by a common factor (exact for hard disks), the clock re-based
 //! to 0, and every event re-predicted into a fresh calendar.
 
-use super::{Md, MdParams};
 use super::predict::wrap_into;
+use super::{Md, MdParams};
 use crate::engine::{Control, Observer, Snapshot};
 
 /// Which snapshot comes next and at what collision count.

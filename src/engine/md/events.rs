@@ -4,11 +4,11 @@
 //! disk's next event is found (scan of neighbour cells for the earliest contact, and
 //! the exit from its own cell).
 
+use super::Md;
 use super::cells::{Dir, NONE};
 use super::collide::collide;
 use super::predict::{contact_time, exit_time, min_image};
 use super::report::Collapse;
-use super::Md;
 use crate::engine::{CollisionRecord, Observer};
 use glam::DVec2;
 

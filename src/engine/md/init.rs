@@ -48,7 +48,11 @@ fn place(rng: &mut Xoshiro256PlusPlus, n: usize, l: f64) -> Result<Vec<DVec2>, I
     while pos.len() < n {
         tries += 1;
         if tries > budget {
-            return Err(InitError::Crowded { wanted: n, placed: pos.len(), box_side: l });
+            return Err(InitError::Crowded {
+                wanted: n,
+                placed: pos.len(),
+                box_side: l,
+            });
         }
         let p = DVec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l);
         if free(&grid, &pos, p, l) {
@@ -115,6 +119,9 @@ mod tests {
 
     #[test]
     fn too_dense_a_start_is_an_error_not_a_hang() {
-        assert!(matches!(random_start(200, 10.0, 1), Err(InitError::Crowded { .. })));
+        assert!(matches!(
+            random_start(200, 10.0, 1),
+            Err(InitError::Crowded { .. })
+        ));
     }
 }

@@ -80,7 +80,10 @@ impl Md {
     /// A run from given positions (in the box, no overlaps) and velocities.
     pub fn from_state(p: MdParams, pos: &[DVec2], vel: &[DVec2]) -> Self {
         let n = pos.len();
-        let cell = p.knobs.cell_size.unwrap_or_else(|| auto_cell_size(p.density()));
+        let cell = p
+            .knobs
+            .cell_size
+            .unwrap_or_else(|| auto_cell_size(p.density()));
         let mut grid = Grid::new(p.box_side, cell, n);
         for (i, r) in pos.iter().enumerate() {
             let (cx, cy) = grid.locate(r.x, r.y);

@@ -60,7 +60,11 @@ impl Disks {
     pub fn new(pos: &[DVec2], vel: &[DVec2]) -> Self {
         let n = pos.len();
         Self {
-            kin: pos.iter().zip(vel).map(|(&r, &v)| Kin { r, v, t: 0.0 }).collect(),
+            kin: pos
+                .iter()
+                .zip(vel)
+                .map(|(&r, &v)| Kin { r, v, t: 0.0 })
+                .collect(),
             count: vec![0; n],
             cand_time: vec![f64::INFINITY; n],
             cand_partner: vec![NONE; n],
@@ -76,11 +80,6 @@ impl Disks {
     /// Number of disks.
     pub fn len(&self) -> usize {
         self.kin.len()
-    }
-
-    /// True when there are no disks.
-    pub fn is_empty(&self) -> bool {
-        self.kin.is_empty()
     }
 
     /// Moves disk `i` along its path to time `now`.

@@ -1,0 +1,88 @@
+//! The `gran-node` binary as a user runs it: real child processes.
+
+use crate::util::repo;
+use std::process::{Command, Output};
+
+fn gran(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gran-node"))
+        .args(args)
+        .current_dir(repo(""))
+        .output()
+        .expect("spawn gran-node")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in [
+        vec!["--help"],
+        vec!["md", "--help"],
+        vec!["bench", "--help"],
+    ] {
+        let o = gran(&sub);
+        assert!(o.status.success(), "{sub:?}");
+        assert!(
+            text(&o.stdout).contains("Usage"),
+            "{sub:?}: {}",
+            text(&o.stdout)
+        );
+    }
+}
+
+#[test]
+fn md_runs_a_scene_and_writes_its_outputs() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().to_str().expect("utf-8 path");
+    let o = gran(&["md", "--scene", "nodes/small-elastic.toml", "--out", out]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    assert!(
+        stdout.contains("small-elastic run 0") && stdout.contains("completed"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("small-elastic/md/run-0.csv")).expect("csv");
+    let scene = gran_node::config::load_scenes(repo("nodes/small-elastic.toml")).expect("scene");
+    let s = &scene[0];
+    let expected = ((s.warmup_tau + s.tau_max) / s.snapshot_every).round() as usize + 1;
+    assert_eq!(
+        csv.lines().count(),
+        expected + 1,
+        "header plus one row per snapshot"
+    );
+    let json =
+        std::fs::read_to_string(dir.path().join("small-elastic/md/run-0.json")).expect("json");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("valid json");
+    assert_eq!(v["outcome"], "completed");
+}
+
+#[test]
+fn a_bad_scene_fails_with_one_line_naming_file_and_key() {
+    let o = gran(&[
+        "md",
+        "--scene",
+        "tests/config/bad/restitution-above-one.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("restitution-above-one.toml") && err.contains("scene.restitution"),
+        "{err}"
+    );
+    let o = gran(&["md", "--scene", "nodes/small-elastic.toml", "--run", "7"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--run 7"));
+    let o = gran(&["md", "--scene", "nodes/does-not-exist.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("does-not-exist.toml"));
+}
+
+#[test]
+fn a_collapsing_run_exits_3_with_the_diagnostic() {
+    let o = gran(&["md", "--scene", "nodes/collapse.toml"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("inelastic collapse"));
+}
