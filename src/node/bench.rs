@@ -5,7 +5,7 @@
 //! warm-up included, with no observer attached.
 
 use super::load;
-use crate::config::EngineKind;
+use crate::config::{EngineKind, Scene};
 use crate::engine::md::Md;
 use anyhow::Context;
 use cpu_time::ProcessTime;
@@ -24,6 +24,10 @@ pub struct BenchArgs {
     /// Override the length of the inelastic part (tau).
     #[arg(long, value_name = "TAU")]
     tau_max: Option<f64>,
+    /// Runs per scene (replicas 0..R): whole-run rates vary from run to run with how
+    /// the clustering develops, so average a few.
+    #[arg(long, default_value_t = 1, value_name = "R")]
+    runs: u32,
     /// Override the neighbour-cell side (sigma).
     #[arg(long, value_name = "SIGMA")]
     cell_size: Option<f64>,
@@ -37,6 +41,8 @@ pub struct BenchArgs {
 pub struct BenchRow {
     /// Scene name.
     pub scene: String,
+    /// Replica index.
+    pub run: u32,
     /// Disks.
     pub particles: usize,
     /// Density.
@@ -73,43 +79,75 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
             if a.cell_size.is_some() {
                 scene.md.cell_size = a.cell_size;
             }
-            let cpu = ProcessTime::now();
-            let wall = Instant::now();
-            let mut md = Md::new(scene.md_params(0))?;
-            let r = md.run(&mut ());
-            let row = BenchRow {
-                scene: scene.name.clone(),
-                particles: scene.particles,
-                density: scene.density,
-                cells: md.cells_per_side(),
-                collisions: r.events.collisions,
-                crossings_per_collision: r.events.crossings as f64 / r.events.collisions as f64,
-                cpu_seconds: cpu.elapsed().as_secs_f64(),
-                wall_seconds: wall.elapsed().as_secs_f64(),
-                bytes_per_disk: r.bytes_per_disk,
-            };
-            println!(
-                "{}: N = {}, n = {}, {} collisions (tau {:.0}), {:.3} M collisions/CPU-s, \
-                 {:.2} s CPU, {:.2} s wall, {:.2} crossings/collision, {:.0} B/disk, {}^2 cells",
-                row.scene,
-                row.particles,
-                row.density,
-                row.collisions,
-                r.tau,
-                row.rate() / 1e6,
-                row.cpu_seconds,
-                row.wall_seconds,
-                row.crossings_per_collision,
-                row.bytes_per_disk,
-                row.cells
-            );
-            rows.push(row);
+            for k in 0..a.runs {
+                rows.push(bench_one(&scene, k)?);
+            }
         }
     }
+    summarize(&rows);
     if let Some(path) = &a.csv {
         append_csv(path, &rows).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Runs replica `k` of `scene` with no observer and times it.
+fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
+    let cpu = ProcessTime::now();
+    let wall = Instant::now();
+    let mut md = Md::new(scene.md_params(k))?;
+    let r = md.run(&mut ());
+    let row = BenchRow {
+        scene: scene.name.clone(),
+        run: k,
+        particles: scene.particles,
+        density: scene.density,
+        cells: md.cells_per_side(),
+        collisions: r.events.collisions,
+        crossings_per_collision: r.events.crossings as f64 / r.events.collisions as f64,
+        cpu_seconds: cpu.elapsed().as_secs_f64(),
+        wall_seconds: wall.elapsed().as_secs_f64(),
+        bytes_per_disk: r.bytes_per_disk,
+    };
+    println!(
+        "{} run {k}: N = {}, n = {}, {} collisions (tau {:.0}), {:.3} M collisions/CPU-s, \
+         {:.2} s CPU, {:.2} s wall, {:.2} crossings/collision, {:.0} B/disk, {}^2 cells",
+        row.scene,
+        row.particles,
+        row.density,
+        row.collisions,
+        r.tau,
+        row.rate() / 1e6,
+        row.cpu_seconds,
+        row.wall_seconds,
+        row.crossings_per_collision,
+        row.bytes_per_disk,
+        row.cells
+    );
+    Ok(row)
+}
+
+/// Per scene: collisions over CPU seconds summed over its runs.
+fn summarize(rows: &[BenchRow]) {
+    let mut names: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    names.dedup();
+    for name in names {
+        let mine: Vec<&BenchRow> = rows.iter().filter(|r| r.scene == name).collect();
+        let coll: u64 = mine.iter().map(|r| r.collisions).sum();
+        let cpu: f64 = mine.iter().map(|r| r.cpu_seconds).sum();
+        let (lo, hi) = mine.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(r.rate()), hi.max(r.rate()))
+        });
+        println!(
+            "{name}: {} runs, {:.3} M collisions/CPU-s overall (runs {:.3} to {:.3}), \
+             {:.1} CPU-s per run",
+            mine.len(),
+            coll as f64 / cpu / 1e6,
+            lo / 1e6,
+            hi / 1e6,
+            cpu / mine.len() as f64
+        );
+    }
 }
 
 fn append_csv(path: &PathBuf, rows: &[BenchRow]) -> std::io::Result<()> {
