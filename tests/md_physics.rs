@@ -92,12 +92,14 @@ fn equilibrium_collision_frequency_is_enskogs() {
     // Expected SE about 0.15 % (40 intervals of 10^4 collisions); 1 % is > 5 SE.
     assert!(se < 0.003, "SE {se}");
     assert!((r - 1.0).abs() < 0.01, "n = 0.05: ratio {r} (SE {se})");
+    eprintln!("collision frequency / Enskog at n = 0.05: {r:.5} +- {se:.5}");
     // Dense: n = 0.2, packing 0.157, g0 = 1.311 (Henderson).
     let eta: f64 = std::f64::consts::PI * 0.2 / 4.0;
     let g0 = (1.0 - 7.0 * eta / 16.0) / (1.0 - eta).powi(2);
     let (r, se) = collision_frequency_ratio(0.2, g0, 22);
     assert!(se < 0.003, "SE {se}");
     assert!((r - 1.0).abs() < 0.01, "n = 0.2: ratio {r} (SE {se})");
+    eprintln!("collision frequency / Enskog at n = 0.2: {r:.5} +- {se:.5}");
 }
 
 #[test]

@@ -1,0 +1,390 @@
+//! Stage 2: a checker turns the raw structs into a [`Scene`], rejecting the first value
+//! out of range with a [`ConfigError::Invalid`] that names the key and its allowed range.
+
+use std::f64::consts::{PI, SQRT_2};
+use std::fmt;
+use std::path::Path;
+
+use crate::engine::md::MdKnobs;
+
+use super::raw::{Parsed, RawFile, RawMd, RawScene, RawSuite};
+use super::{
+    CLOSE_PACKING_DENSITY, ConfigError, EngineKind, MAX_PARTICLES, MAX_START_PACKING, MIN_BOX_SIDE,
+    MULTIPLE_TOLERANCE, Scene,
+};
+
+/// Formats a user's number for a message: plain, or exponent form when tiny or huge.
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e7) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
+struct Geometry {
+    box_side: f64,
+    box_mfp: f64,
+    particles: usize,
+}
+
+/// Turns raw structs into typed values; every error names `path`.
+pub(super) struct Checker<'a> {
+    pub(super) path: &'a Path,
+}
+
+pub(super) type Checked<T> = Result<T, ConfigError>;
+
+impl Checker<'_> {
+    pub(super) fn fail(&self, key: &str, message: String) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.to_path_buf(),
+            key: key.to_owned(),
+            message,
+        }
+    }
+
+    /// `key = value, rule`.
+    pub(super) fn bad(&self, key: &str, value: impl fmt::Display, rule: &str) -> ConfigError {
+        self.fail(key, format!("{key} = {value}, {rule}"))
+    }
+
+    /// `key = value rule`, for a rule about a value derived from it.
+    fn gives(&self, key: &str, value: impl fmt::Display, rule: &str) -> ConfigError {
+        self.fail(key, format!("{key} = {value} {rule}"))
+    }
+
+    pub(super) fn file(&self, raw: RawFile) -> Checked<Parsed> {
+        if raw.dsmc.is_some() {
+            return Err(self.fail(
+                "dsmc",
+                "[dsmc] is not supported: DSMC is not built yet (it comes in a later issue); \
+                 remove the table"
+                    .into(),
+            ));
+        }
+        match raw {
+            RawFile {
+                suite: Some(suite),
+                scene: None,
+                md: None,
+                ..
+            } => self.suite(suite).map(Parsed::Suite),
+            RawFile { suite: Some(_), .. } => Err(self.fail(
+                "suite",
+                "a suite file holds only [suite]; found [scene] or [md] as well".into(),
+            )),
+            RawFile {
+                scene: Some(scene),
+                md,
+                ..
+            } => self.scene(scene, md.unwrap_or_default()).map(Parsed::Scene),
+            RawFile { md: Some(_), .. } => Err(self.fail(
+                "scene",
+                "[md] given without [scene]; a scene file needs [scene]".into(),
+            )),
+            _ => Err(self.fail(
+                "scene",
+                "no [scene] or [suite] table; a scene file needs [scene], a suite file [suite]"
+                    .into(),
+            )),
+        }
+    }
+
+    fn suite(&self, raw: RawSuite) -> Checked<Vec<String>> {
+        let rule = "must list at least one scene file, relative to the suite's folder";
+        match raw.scenes {
+            None => Err(self.fail("suite.scenes", format!("suite.scenes is missing ({rule})"))),
+            Some(list) if list.is_empty() => Err(self.bad("suite.scenes", "[]", rule)),
+            Some(list) => Ok(list),
+        }
+    }
+
+    fn scene(&self, raw: RawScene, md: RawMd) -> Checked<Scene> {
+        let name = self.name(raw.name)?;
+        let engine = self.engine(raw.engine)?;
+        let density = self.density(raw.density)?;
+        let geometry = self.geometry(density, raw.box_mfp, raw.particles)?;
+        let (snapshot_every, collision_window) =
+            self.sampling(raw.snapshot_every, raw.collision_window, geometry.particles)?;
+        Ok(Scene {
+            path: self.path.to_path_buf(),
+            name,
+            engine,
+            density,
+            box_side: geometry.box_side,
+            box_mfp: geometry.box_mfp,
+            particles: geometry.particles,
+            restitution: self.restitution(raw.restitution)?,
+            warmup_tau: self.float("scene.warmup_tau", raw.warmup_tau, |t| t >= 0.0, ">= 0")?,
+            tau_max: self.float("scene.tau_max", raw.tau_max, |t| t > 0.0, "> 0")?,
+            snapshot_every,
+            collision_window,
+            // In range of u32 and u64 by the bounds checked.
+            runs: self.int("scene.runs", raw.runs, 1, i64::from(u32::MAX))? as u32,
+            seed: self.int("scene.seed", raw.seed, 0, i64::MAX)? as u64,
+            md: self.knobs(md, geometry.box_side)?,
+        })
+    }
+
+    fn present<T>(&self, key: &str, value: Option<T>, rule: &str) -> Checked<T> {
+        value.ok_or_else(|| self.fail(key, format!("{key} is missing (required, must be {rule})")))
+    }
+
+    /// A finite number satisfying `ok`; `rule` completes "must be ...".
+    fn number(&self, key: &str, v: f64, ok: fn(f64) -> bool, rule: &str) -> Checked<f64> {
+        if !v.is_finite() {
+            Err(self.bad(key, Num(v), &format!("must be a finite number {rule}")))
+        } else if !ok(v) {
+            Err(self.bad(key, Num(v), &format!("must be {rule}")))
+        } else {
+            Ok(v)
+        }
+    }
+
+    fn float(&self, key: &str, v: Option<f64>, ok: fn(f64) -> bool, rule: &str) -> Checked<f64> {
+        let v = self.present(key, v, rule)?;
+        self.number(key, v, ok, rule)
+    }
+
+    fn opt_float(
+        &self,
+        key: &str,
+        v: Option<f64>,
+        ok: fn(f64) -> bool,
+        rule: &str,
+    ) -> Checked<Option<f64>> {
+        v.map(|v| self.number(key, v, ok, rule)).transpose()
+    }
+
+    fn int_value(&self, key: &str, v: i64, min: i64, max: i64) -> Checked<i64> {
+        if v < min {
+            Err(self.bad(key, v, &format!("must be >= {min}")))
+        } else if v > max {
+            Err(self.bad(key, v, &format!("must be <= {max}")))
+        } else {
+            Ok(v)
+        }
+    }
+
+    fn int(&self, key: &str, v: Option<i64>, min: i64, max: i64) -> Checked<i64> {
+        let v = self.present(key, v, &format!("an integer in [{min}, {max}]"))?;
+        self.int_value(key, v, min, max)
+    }
+
+    fn name(&self, v: Option<String>) -> Checked<String> {
+        let rule = "a non-empty Zenoh key chunk: printable ASCII, no whitespace, \
+                    none of / * $ ? #";
+        let name = self.present("scene.name", v, rule)?;
+        let valid = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_graphic() && !"/*$?#".contains(c));
+        if valid {
+            Ok(name)
+        } else {
+            Err(self.bad(
+                "scene.name",
+                format!("{name:?}"),
+                &format!("must be {rule}"),
+            ))
+        }
+    }
+
+    fn engine(&self, v: Option<String>) -> Checked<EngineKind> {
+        let rule = "\"md\" or \"dsmc\"";
+        let engine = self.present("scene.engine", v, rule)?;
+        engine.parse().map_err(|_| {
+            self.bad(
+                "scene.engine",
+                format!("{engine:?}"),
+                &format!("must be {rule}"),
+            )
+        })
+    }
+
+    fn density(&self, v: Option<f64>) -> Checked<f64> {
+        let rule = "in (0, 1.1547) sigma^-2 (below close packing 2/sqrt(3))";
+        let n = self.float(
+            "scene.density",
+            v,
+            |n| n > 0.0 && n < CLOSE_PACKING_DENSITY,
+            rule,
+        )?;
+        let packing = PI * n / 4.0;
+        if packing > MAX_START_PACKING {
+            return Err(self.gives(
+                "scene.density",
+                Num(n),
+                &format!(
+                    "gives packing fraction pi n/4 = {packing:.4}, must be <= 0.5 \
+                     (n <= 0.6366): the random start cannot place disks beyond that"
+                ),
+            ));
+        }
+        Ok(n)
+    }
+
+    fn geometry(&self, n: f64, box_mfp: Option<f64>, particles: Option<i64>) -> Checked<Geometry> {
+        match (box_mfp, particles) {
+            (Some(m), None) => self.box_from_mfp(n, m),
+            (None, Some(p)) => self.box_from_particles(n, p),
+            (Some(_), Some(_)) => Err(self.fail(
+                "scene.box_mfp",
+                "scene.box_mfp and scene.particles are both given; give exactly one".into(),
+            )),
+            (None, None) => Err(self.fail(
+                "scene.box_mfp",
+                "neither scene.box_mfp nor scene.particles is given; give exactly one \
+                 (box side in mean free paths, or particle count)"
+                    .into(),
+            )),
+        }
+    }
+
+    fn box_from_mfp(&self, n: f64, box_mfp: f64) -> Checked<Geometry> {
+        let key = "scene.box_mfp";
+        let m = self.number(key, box_mfp, |m| m > 0.0, "> 0")?;
+        let box_side = m * mean_free_path(n);
+        self.min_box_side(key, Num(m), box_side, n)?;
+        let count = (n * box_side * box_side).round();
+        if count > MAX_PARTICLES as f64 {
+            let rule = format!(
+                "gives N = {}, must give N <= {MAX_PARTICLES} (memory)",
+                Num(count)
+            );
+            return Err(self.gives(key, Num(m), &rule));
+        }
+        if count < 2.0 {
+            return Err(self.gives(key, Num(m), &format!("gives N = {count}, must give N >= 2")));
+        }
+        Ok(Geometry {
+            box_side,
+            box_mfp: m,
+            // A whole number in [2, MAX_PARTICLES].
+            particles: count as usize,
+        })
+    }
+
+    fn box_from_particles(&self, n: f64, particles: i64) -> Checked<Geometry> {
+        let key = "scene.particles";
+        if particles > MAX_PARTICLES as i64 {
+            let rule = format!("must be <= {MAX_PARTICLES} (memory)");
+            return Err(self.bad(key, particles, &rule));
+        }
+        // In [2, MAX_PARTICLES] after this check.
+        let count = self.int_value(key, particles, 2, MAX_PARTICLES as i64)? as usize;
+        let box_side = (count as f64 / n).sqrt();
+        self.min_box_side(key, count, box_side, n)?;
+        Ok(Geometry {
+            box_side,
+            box_mfp: box_side / mean_free_path(n),
+            particles: count,
+        })
+    }
+
+    fn min_box_side(&self, key: &str, value: impl fmt::Display, side: f64, n: f64) -> Checked<()> {
+        if side >= MIN_BOX_SIDE {
+            return Ok(());
+        }
+        let rule = format!(
+            "gives box side L = {side:.4} sigma at density {}, must give L >= 4 sigma",
+            Num(n)
+        );
+        Err(self.gives(key, value, &rule))
+    }
+
+    fn restitution(&self, v: Option<f64>) -> Checked<f64> {
+        self.float("scene.restitution", v, |a| a > 0.0 && a <= 1.0, "in (0, 1]")
+    }
+
+    /// `(snapshot_every, collision_window)`.
+    fn sampling(&self, every: Option<f64>, window: Option<f64>, n: usize) -> Checked<(f64, f64)> {
+        let every = self.float("scene.snapshot_every", every, |s| s > 0.0, "> 0")?;
+        if every * (n as f64) < 1.0 {
+            let rule = format!(
+                "must be >= 1/N = {} (at least one collision between snapshots, N = {n})",
+                Num(1.0 / n as f64)
+            );
+            return Err(self.bad("scene.snapshot_every", Num(every), &rule));
+        }
+        let key = "scene.collision_window";
+        let window = self.float(key, window, |w| w > 0.0, "> 0")?;
+        let ratio = window / every;
+        let whole = ratio.round();
+        if whole < 1.0 || (ratio - whole).abs() > MULTIPLE_TOLERANCE * ratio {
+            let rule = format!(
+                "must be a whole multiple of scene.snapshot_every = {} (within 1e-9 relative)",
+                Num(every)
+            );
+            return Err(self.bad(key, Num(window), &rule));
+        }
+        Ok((every, window))
+    }
+
+    fn knobs(&self, raw: RawMd, box_side: f64) -> Checked<MdKnobs> {
+        let defaults = MdKnobs::default();
+        Ok(MdKnobs {
+            cell_size: self.cell_size(raw.cell_size, box_side)?,
+            tc: self.opt_float(
+                "md.tc",
+                raw.tc,
+                |t| t > 0.0 && t < 1.0,
+                "in (0, 1) mean free times",
+            )?,
+            collapse_collisions: raw
+                .collapse_collisions
+                .map(|c| self.int_value("md.collapse_collisions", c, 2, i64::from(u32::MAX)))
+                .transpose()?
+                // In range of u32 by the bounds checked.
+                .map_or(defaults.collapse_collisions, |c| c as u32),
+            collapse_window: self
+                .opt_float(
+                    "md.collapse_window",
+                    raw.collapse_window,
+                    |w| w > 0.0,
+                    "> 0",
+                )?
+                .unwrap_or(defaults.collapse_window),
+            rescale_below: self
+                .opt_float(
+                    "md.rescale_below",
+                    raw.rescale_below,
+                    |r| r > 0.0 && r < 1.0,
+                    "in (0, 1)",
+                )?
+                .unwrap_or(defaults.rescale_below),
+            overlap_tolerance: self
+                .opt_float(
+                    "md.overlap_tolerance",
+                    raw.overlap_tolerance,
+                    |o| o > 0.0,
+                    "> 0",
+                )?
+                .unwrap_or(defaults.overlap_tolerance),
+        })
+    }
+
+    fn cell_size(&self, v: Option<f64>, box_side: f64) -> Checked<Option<f64>> {
+        let key = "md.cell_size";
+        let Some(size) = self.opt_float(key, v, |c| c >= 1.0, ">= 1 sigma")? else {
+            return Ok(None);
+        };
+        let max = box_side / 3.0;
+        if size > max {
+            let rule = format!("must be in [1, L/3] = [1, {max:.4}] sigma");
+            return Err(self.bad(key, Num(size), &rule));
+        }
+        Ok(Some(size))
+    }
+}
+
+/// Dilute hard-disk mean free path lambda_H = 1 / (2 sqrt(2) n sigma), sigma = 1.
+pub(super) fn mean_free_path(density: f64) -> f64 {
+    1.0 / (2.0 * SQRT_2 * density)
+}
