@@ -163,11 +163,27 @@ impl Calendar {
                     }
                     k = self.next[k as usize];
                 }
-                self.remove(best);
+                self.unlink_bucket(best, s);
                 return Some((best, bt));
             }
             self.advance();
         }
+    }
+
+    /// Unlinks disk `i` from bucket `s` (not the overflow list).
+    #[inline]
+    fn unlink_bucket(&mut self, i: u32, s: usize) {
+        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else {
+            self.heads[s] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+        self.slot[i as usize] = NONE;
+        self.len -= 1;
     }
 
     /// With every event in the overflow list, jumps to the turn holding the earliest

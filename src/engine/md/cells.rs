@@ -70,13 +70,6 @@ impl Grid {
         (c % self.per_side, c / self.per_side)
     }
 
-    /// The cell disk `i` is in.
-    #[inline]
-    pub fn cell(&self, i: u32) -> u32 {
-        let (x, y) = self.xy(i);
-        self.index(x, y)
-    }
-
     /// Coordinates of the cell disk `i` is in.
     #[inline]
     pub fn xy(&self, i: u32) -> (u32, u32) {
@@ -94,6 +87,13 @@ impl Grid {
     #[inline]
     pub fn next(&self, i: u32) -> u32 {
         self.next[i as usize]
+    }
+
+    /// The list heads and links, for tight scanning loops: `heads[c]` is the first disk
+    /// of cell `c`, `next[i]` the disk after `i`.
+    #[inline]
+    pub fn lists(&self) -> (&[u32], &[u32]) {
+        (&self.head, &self.next)
     }
 
     /// Puts disk `i` (currently in no cell) into cell `c`.
@@ -116,21 +116,6 @@ impl Grid {
         self.cell_of[i as usize] = (y << 16) | x;
     }
 
-    /// Takes disk `i` out of its cell.
-    pub fn remove(&mut self, i: u32) {
-        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
-        if p == NONE {
-            let c = self.cell(i);
-            self.head[c as usize] = n;
-        } else {
-            self.next[p as usize] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
-        }
-        self.cell_of[i as usize] = NONE;
-    }
-
     /// Cell coordinate one step along `d` from `(cx, cy)`, wrapped, and whether the
     /// step crossed the periodic boundary.
     #[inline]
@@ -149,12 +134,26 @@ impl Grid {
     }
 
     /// Moves disk `i` one cell along `d`; returns whether it wrapped around the box.
+    #[inline]
     pub fn shift(&mut self, i: u32, d: Dir) -> bool {
         let (cx, cy) = self.xy(i);
         let (nx, ny, wrapped) = self.step(cx, cy, d);
-        self.remove(i);
+        self.unlink(i, self.index(cx, cy));
         self.insert_xy(i, nx, ny);
         wrapped
+    }
+
+    #[inline]
+    fn unlink(&mut self, i: u32, c: u32) {
+        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        if p == NONE {
+            self.head[c as usize] = n;
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
     }
 
     /// Wrapped coordinate `c + off` for `off` in -1..=1.
@@ -186,14 +185,14 @@ impl Grid {
 
     #[inline]
     fn block_xy(&self, cx: u32, cy: u32) -> [u32; 9] {
+        let n = self.per_side;
+        let (xl, xr) = (self.wrap(cx, -1), self.wrap(cx, 1));
+        let rows = [self.wrap(cy, -1) * n, cy * n, self.wrap(cy, 1) * n];
         let mut out = [0; 9];
-        let mut k = 0;
-        for dy in -1..=1 {
-            let y = self.wrap(cy, dy);
-            for dx in -1..=1 {
-                out[k] = self.index(self.wrap(cx, dx), y);
-                k += 1;
-            }
+        for (k, r) in rows.into_iter().enumerate() {
+            out[3 * k] = r + xl;
+            out[3 * k + 1] = r + cx;
+            out[3 * k + 2] = r + xr;
         }
         out
     }
@@ -202,16 +201,21 @@ impl Grid {
     #[inline]
     pub fn new_face(&self, i: u32, d: Dir) -> [u32; 3] {
         let (cx, cy) = self.xy(i);
-        let mut out = [0; 3];
-        for (k, o) in (-1..=1).enumerate() {
-            out[k] = match d {
-                Dir::East => self.index(self.wrap(cx, 1), self.wrap(cy, o)),
-                Dir::West => self.index(self.wrap(cx, -1), self.wrap(cy, o)),
-                Dir::North => self.index(self.wrap(cx, o), self.wrap(cy, 1)),
-                Dir::South => self.index(self.wrap(cx, o), self.wrap(cy, -1)),
-            };
+        let n = self.per_side;
+        match d {
+            Dir::East | Dir::West => {
+                let x = self.wrap(cx, if d == Dir::East { 1 } else { -1 });
+                [
+                    self.wrap(cy, -1) * n + x,
+                    cy * n + x,
+                    self.wrap(cy, 1) * n + x,
+                ]
+            }
+            Dir::North | Dir::South => {
+                let r = self.wrap(cy, if d == Dir::North { 1 } else { -1 }) * n;
+                [r + self.wrap(cx, -1), r + cx, r + self.wrap(cx, 1)]
+            }
         }
-        out
     }
 
     /// Bytes held per disk and per cell (for the memory report).
@@ -231,7 +235,7 @@ mod tests {
         for i in 0..4 {
             g.insert(i, 0);
         }
-        g.remove(2);
+        g.unlink(2, 0);
         let mut seen = vec![];
         let mut k = g.first(0);
         while k != NONE {
@@ -240,9 +244,9 @@ mod tests {
         }
         assert_eq!(seen, vec![3, 1, 0]);
         assert!(g.shift(3, Dir::West));
-        assert_eq!(g.coords(g.cell(3)), (4, 0));
+        assert_eq!(g.xy(3), (4, 0));
         assert!(!g.shift(3, Dir::North));
-        assert_eq!(g.coords(g.cell(3)), (4, 1));
+        assert_eq!(g.xy(3), (4, 1));
     }
 
     #[test]

@@ -148,7 +148,7 @@ impl Md {
         let crossings = 2.0 * (2.0 * t_s / std::f64::consts::PI).sqrt() / self.grid.side;
         let per_disk = crossings + 1.5 / self.mft;
         let width = 1.0 / (n * per_disk);
-        (2 * self.disks.len(), width)
+        (4 * self.disks.len(), width)
     }
 
     /// Looks for overlapping pairs at `now` and records the deepest.

@@ -153,25 +153,29 @@ impl Md {
 
     /// Lowers disk `i`'s candidate to the earliest contact with any disk of `cells`.
     /// Disk `i` must be at `now`.
+    #[inline]
     fn scan(&mut self, i: usize, cells: &[u32]) {
         let now = self.now;
-        let ki = self.disks.kin[i];
+        let (l, half) = (self.p.box_side, self.half);
+        let kin = &self.disks.kin[..];
+        let (heads, next) = self.grid.lists();
+        let ki = kin[i];
         let (mut best, mut partner) = (self.disks.cand_time[i], self.disks.cand_partner[i]);
+        let found = partner;
         for &c in cells {
-            let mut k = self.grid.first(c);
+            let mut k = heads[c as usize];
             while k != NONE {
-                if k as usize != i {
-                    let kk = self.disks.kin[k as usize];
-                    let dr = self.image(kk.at(now) - ki.r);
-                    let t = now + contact_time(dr, kk.v - ki.v);
-                    if t < best {
-                        (best, partner) = (t, k);
-                    }
+                let kk = &kin[k as usize];
+                let d = kk.r + kk.v * (now - kk.t) - ki.r;
+                let dr = DVec2::new(min_image(d.x, l, half), min_image(d.y, l, half));
+                let t = now + contact_time(dr, kk.v - ki.v);
+                if t < best && k as usize != i {
+                    (best, partner) = (t, k);
                 }
-                k = self.grid.next(k);
+                k = next[k as usize];
             }
         }
-        if partner != self.disks.cand_partner[i] || best < self.disks.cand_time[i] {
+        if partner != found || best < self.disks.cand_time[i] {
             self.disks.cand_time[i] = best;
             self.disks.cand_partner[i] = partner;
             self.disks.cand_count[i] = self.disks.count[partner as usize];

@@ -97,7 +97,7 @@ impl Md {
             p,
             disks,
             grid,
-            cal: Calendar::new(n, 2 * n, 1.0),
+            cal: Calendar::new(n, 4 * n, 1.0),
             half: 0.5 * p.box_side,
             now: 0.0,
             scale: 1.0,
