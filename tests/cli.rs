@@ -59,6 +59,27 @@ fn md_runs_a_scene_and_writes_its_outputs() {
 }
 
 #[test]
+fn the_same_scene_twice_gives_identical_files() {
+    let (a, b) = (
+        tempfile::tempdir().expect("tempdir"),
+        tempfile::tempdir().expect("tempdir"),
+    );
+    for d in [&a, &b] {
+        let out = d.path().to_str().expect("utf-8 path");
+        let o = gran(&["md", "--scene", "nodes/collapse-tc.toml", "--out", out]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let read = |d: &tempfile::TempDir| {
+        std::fs::read(d.path().join("collapse-tc/md/run-0.csv")).expect("csv")
+    };
+    assert_eq!(
+        read(&a),
+        read(&b),
+        "per-snapshot CSV differs between identical runs"
+    );
+}
+
+#[test]
 fn a_bad_scene_fails_with_one_line_naming_file_and_key() {
     let o = gran(&[
         "md",

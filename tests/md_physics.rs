@@ -33,6 +33,70 @@ fn elastic_run_conserves_energy_and_momentum_without_overlap() {
     );
 }
 
+#[test]
+fn cooling_through_fifteen_decades_stays_exact() {
+    // Stable box (L = 10 lambda_H at n = 0.0125): T falls as exp(-0.19 tau), below 1e-14
+    // by tau = 180. Velocities are rescaled about every 7 tau; bookkeeping, Haff cooling
+    // and the absence of overlaps must survive every rescale.
+    let p = params(1000, 0.0125, 0.9, 2.0, 180.0, 2.0, 8);
+    let (rec, report) = run(p);
+    assert_eq!(report.outcome, Outcome::Completed);
+    assert!(
+        report.events.rebuilds >= 20,
+        "only {} rescales",
+        report.events.rebuilds
+    );
+    let last = rec.snaps.last().expect("snapshots");
+    assert!(last.temperature < 1e-14, "T = {:e}", last.temperature);
+    assert!(last.temperature > 1e-18, "T = {:e}", last.temperature);
+    // Haff over the whole run: zeta within 2 % of zeta_eff (one run, tau 5 to 180; the
+    // spread of single runs measured over 20 runs at tau <= 50 is 0.6 %).
+    let hcs: Vec<_> = rec.snaps.iter().filter(|s| s.tau >= 5.0).collect();
+    let tau: Vec<f64> = hcs.iter().map(|s| s.tau).collect();
+    let ln_t: Vec<f64> = hcs.iter().map(|s| s.temperature.ln()).collect();
+    let zeta = -0.5 * slope(&tau, &ln_t);
+    let zeta_eff = theory("zeta_eff_per_actual_collision_vNE");
+    assert!((zeta - zeta_eff).abs() < 0.02 * zeta_eff, "zeta {zeta}");
+    for (k, w) in rec.snaps.windows(2).enumerate() {
+        let drop = w[0].energy - w[1].energy;
+        if w[1].tau > 0.0 {
+            let rel = (rec.losses[k + 1] - drop).abs() / drop;
+            assert!(
+                rel < 1e-9,
+                "interval ending at tau {}: rel {rel:e}",
+                w[1].tau
+            );
+        }
+    }
+    assert_eq!(
+        report.overlaps, 0,
+        "deepest overlap {:e}",
+        report.max_overlap
+    );
+}
+
+#[test]
+fn warm_up_snapshots_are_flagged_elastic() {
+    let (rec, _) = run(params(500, 0.05, 0.9, 3.0, 3.0, 1.0, 4));
+    let flags: Vec<(f64, bool)> = rec.snaps.iter().map(|s| (s.tau, s.elastic)).collect();
+    assert_eq!(
+        flags,
+        vec![
+            (-3.0, true),
+            (-2.0, true),
+            (-1.0, true),
+            (0.0, true),
+            (1.0, false),
+            (2.0, false),
+            (3.0, false)
+        ]
+    );
+    // Snapshots fall exactly at tau = k * snapshot_every in collision counts.
+    for s in &rec.snaps {
+        assert_eq!(s.collisions as f64, (s.tau + 3.0) * 500.0);
+    }
+}
+
 /// Per interval, the energy the collision records say was dissipated equals the drop of
 /// kinetic energy between the bounding snapshots (roundoff only: 1e-9 relative).
 fn check_bookkeeping(p: MdParams) {

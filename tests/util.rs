@@ -48,6 +48,7 @@ pub struct Snap {
     pub temperature: f64,
     pub a2: f64,
     pub momentum: f64,
+    pub elastic: bool,
 }
 
 /// Records snapshots and, between consecutive snapshots, the summed energy loss of the
@@ -64,6 +65,12 @@ pub struct Recorder {
 
 impl Observer for Recorder {
     fn on_collision(&mut self, c: &CollisionRecord) {
+        assert!(
+            c.tau > 0.0 || c.restitution == 1.0,
+            "warm-up collision at tau {} has restitution {}",
+            c.tau,
+            c.restitution
+        );
         self.pending_loss += c.energy_loss();
         self.records += 1;
         if self.keep_records {
@@ -81,6 +88,7 @@ impl Observer for Recorder {
             temperature: s.temperature(),
             a2: s.a2(),
             momentum: p.length() * s.velocity_scale,
+            elastic: s.elastic,
         });
         if !self.snaps.is_empty() {
             self.losses.push(self.pending_loss);
