@@ -13,6 +13,7 @@
 //! - [`engine`] holds the engines; they report through [`engine::Observer`] and know
 //!   nothing of files or transport.
 //! - [`theory`] holds kinetic-theory reference values as pure functions.
+//! - [`protocol`] is the versioned wire format and the key layout (transport comes next).
 //! - [`cli`] is the clap front end; [`node`] wires config, engines and outputs.
 #![warn(missing_docs)]
 
@@ -20,4 +21,5 @@ pub mod cli;
 pub mod config;
 pub mod engine;
 pub mod node;
+pub mod protocol;
 pub mod theory;

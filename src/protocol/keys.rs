@@ -1,0 +1,177 @@
+//! Key expressions: every key gran-node uses is built here, nowhere else.
+//!
+//! Owns: the key layout and the validation of the ids in it. Planes:
+//!
+//! | key | payload | published by | read by |
+//! | --- | --- | --- | --- |
+//! | `gran/data/<scene>/<engine>/<run>/<kind>` | a [`super::Kind`] message | engines | recorder, analyzer |
+//! | `gran/meta/<scene>/<engine>/<run>` | [`super::RunStart`] (queryable) | engines | late joiners |
+//! | `gran/alive/<role>/<id>` | liveliness token | every node | every node |
+//! | `gran/analysis/<scene>/<engine>/<what>` | analysis results | analyzer | recorder (never re-ingested as data) |
+//!
+//! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces.
+
+use super::Kind;
+use std::fmt;
+
+/// Everything gran-node publishes.
+pub const ALL: &str = "gran/**";
+/// Every data message of every run.
+pub const ALL_DATA: &str = "gran/data/**";
+/// Every run's metadata.
+pub const ALL_META: &str = "gran/meta/**";
+/// Every liveliness token.
+pub const ALL_ALIVE: &str = "gran/alive/**";
+
+/// A validated key chunk.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Id(String);
+
+/// An id that cannot be a key chunk.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what} {value:?} is not a valid key chunk: {why}")]
+pub struct KeyError {
+    /// What the id names (scene, engine, role...).
+    pub what: &'static str,
+    /// The offending value.
+    pub value: String,
+    /// The rule it breaks.
+    pub why: &'static str,
+}
+
+impl Id {
+    /// Validates `value` as the id of `what`.
+    pub fn new(what: &'static str, value: &str) -> Result<Self, KeyError> {
+        let err = |why| KeyError {
+            what,
+            value: value.to_string(),
+            why,
+        };
+        if value.is_empty() {
+            return Err(err("it is empty"));
+        }
+        if !value.chars().all(|c| c.is_ascii_graphic()) {
+            return Err(err("only printable ASCII without spaces is allowed"));
+        }
+        if value.contains(['/', '*', '$', '?', '#']) {
+            return Err(err("it contains one of / * $ ? #"));
+        }
+        Ok(Self(value.to_string()))
+    }
+
+    /// The id as text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl fmt::Display for Id {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Where one run's messages live.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct RunKey {
+    /// Scene name.
+    pub scene: Id,
+    /// Engine name.
+    pub engine: Id,
+    /// Replica index.
+    pub run: u32,
+}
+
+impl RunKey {
+    /// Key of this run's messages of `kind`.
+    pub fn data(&self, kind: Kind) -> String {
+        format!(
+            "gran/data/{}/{}/{}/{}",
+            self.scene,
+            self.engine,
+            self.run,
+            kind.as_str()
+        )
+    }
+
+    /// Key expression matching all of this run's data.
+    pub fn all_data(&self) -> String {
+        format!("gran/data/{}/{}/{}/*", self.scene, self.engine, self.run)
+    }
+
+    /// Key of this run's metadata queryable.
+    pub fn meta(&self) -> String {
+        format!("gran/meta/{}/{}/{}", self.scene, self.engine, self.run)
+    }
+
+    /// Parses a data key back into its run and kind.
+    pub fn parse_data(key: &str) -> Option<(Self, Kind)> {
+        let mut it = key.split('/');
+        let (g, d) = (it.next()?, it.next()?);
+        let (scene, engine, run, kind) = (it.next()?, it.next()?, it.next()?, it.next()?);
+        if g != "gran" || d != "data" || it.next().is_some() {
+            return None;
+        }
+        let kind = [
+            Kind::RunStart,
+            Kind::Snapshot,
+            Kind::CollisionBatch,
+            Kind::Status,
+            Kind::RunEnd,
+        ]
+        .into_iter()
+        .find(|k| k.as_str() == kind)?;
+        let rk = Self {
+            scene: Id::new("scene", scene).ok()?,
+            engine: Id::new("engine", engine).ok()?,
+            run: run.parse().ok()?,
+        };
+        Some((rk, kind))
+    }
+}
+
+/// Data of every run, optionally narrowed to one scene and/or engine.
+pub fn data_filter(scene: Option<&Id>, engine: Option<&Id>) -> String {
+    let s = scene.map_or("*", Id::as_str);
+    let e = engine.map_or("*", Id::as_str);
+    format!("gran/data/{s}/{e}/**")
+}
+
+/// Liveliness token of a node.
+pub fn alive(role: &Id, id: &Id) -> String {
+    format!("gran/alive/{role}/{id}")
+}
+
+/// Key of an analysis result.
+pub fn analysis(scene: &Id, engine: &Id, what: &Id) -> String {
+    format!("gran/analysis/{scene}/{engine}/{what}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn id(s: &str) -> Id {
+        Id::new("test", s).expect("valid")
+    }
+
+    #[test]
+    fn keys_round_trip_and_ids_are_checked() {
+        let rk = RunKey {
+            scene: id("paper-md-n0.05"),
+            engine: id("md"),
+            run: 3,
+        };
+        let k = rk.data(Kind::Snapshot);
+        assert_eq!(k, "gran/data/paper-md-n0.05/md/3/snapshot");
+        assert_eq!(RunKey::parse_data(&k), Some((rk.clone(), Kind::Snapshot)));
+        assert_eq!(rk.meta(), "gran/meta/paper-md-n0.05/md/3");
+        assert!(RunKey::parse_data("gran/analysis/a/md/3/snapshot").is_none());
+        assert!(RunKey::parse_data("gran/data/a/md/x/snapshot").is_none());
+        for bad in ["", "a/b", "a*", "$x", "q?", "#", "a b", "é"] {
+            assert!(Id::new("scene", bad).is_err(), "{bad:?}");
+        }
+        assert_eq!(data_filter(None, Some(&id("dsmc"))), "gran/data/*/dsmc/**");
+        assert_eq!(alive(&id("record"), &id("r1")), "gran/alive/record/r1");
+    }
+}

@@ -1,0 +1,296 @@
+//! The wire format: one versioned codec entry point for every message gran-node sends.
+//!
+//! Owns: the envelope ([`Header`]), the message bodies ([`body`]), the blob layouts
+//! ([`blob`]) and the only calls to bincode in the crate ([`encode`], [`decode`]).
+//! Must not touch: transport or files; it turns values into bytes and back.
+//!
+//! Layout (bincode 2, fixed-width little-endian integers; documented in the README for
+//! readers in other languages): a 44-byte header, then the body of the header's kind.
+//!
+//! | offset | field | type |
+//! | --- | --- | --- |
+//! | 0 | magic `b"GRAN"` | 4 bytes |
+//! | 4 | format version ([`PROTOCOL_VERSION`]) | u16 |
+//! | 6 | kind ([`Kind`]) | u16 |
+//! | 8 | run index | u32 |
+//! | 12 | producer id | u64 |
+//! | 20 | sequence number (per publisher and key) | u64 |
+//! | 28 | tau | f64 |
+//! | 36 | wall-clock time, ns since the Unix epoch | u64 |
+//!
+//! The version is read from bytes 4..6 before anything else is decoded, so a message of
+//! another version is reported as such, never as garbage. Decoding enforces
+//! [`MAX_MESSAGE`] and rejects trailing bytes.
+
+pub mod blob;
+pub mod body;
+pub mod keys;
+
+use bincode::config::{Configuration, Fixint, Limit, LittleEndian};
+use serde::{Deserialize, Serialize};
+
+pub use body::{CollisionBatch, RunEnd, RunStart, Snapshot, Status};
+
+/// Version of this wire format; bumped on any layout change.
+pub const PROTOCOL_VERSION: u16 = 1;
+/// First four bytes of every message.
+pub const MAGIC: [u8; 4] = *b"GRAN";
+/// Largest encoded message (bigger payloads are split into numbered parts).
+pub const MAX_MESSAGE: usize = 8 << 20;
+/// Encoded size of [`Header`].
+pub const HEADER_BYTES: usize = 44;
+
+type Wire = Configuration<LittleEndian, Fixint, Limit<MAX_MESSAGE>>;
+
+const fn wire() -> Wire {
+    bincode::config::standard()
+        .with_little_endian()
+        .with_fixed_int_encoding()
+        .with_limit::<MAX_MESSAGE>()
+}
+
+/// What a message carries (header bytes 6..8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[repr(u16)]
+pub enum Kind {
+    /// [`RunStart`]: the run's metadata.
+    RunStart = 1,
+    /// [`Snapshot`]: positions and velocities (or part of them).
+    Snapshot = 2,
+    /// [`CollisionBatch`]: the collision records of one interval (or part of them).
+    CollisionBatch = 3,
+    /// [`Status`]: progress, may be dropped.
+    Status = 4,
+    /// [`RunEnd`]: totals and checksum.
+    RunEnd = 5,
+}
+
+impl Kind {
+    /// The kind of code `k`, if any.
+    pub fn from_code(k: u16) -> Option<Self> {
+        Some(match k {
+            1 => Self::RunStart,
+            2 => Self::Snapshot,
+            3 => Self::CollisionBatch,
+            4 => Self::Status,
+            5 => Self::RunEnd,
+            _ => return None,
+        })
+    }
+
+    /// The lower-case name used in key expressions.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::RunStart => "run_start",
+            Self::Snapshot => "snapshot",
+            Self::CollisionBatch => "collisions",
+            Self::Status => "status",
+            Self::RunEnd => "run_end",
+        }
+    }
+}
+
+/// The envelope every message starts with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Header {
+    /// Kind of the body that follows.
+    pub kind: Kind,
+    /// Replica index of the run.
+    pub run: u32,
+    /// Identity of the publisher (stable for one process and key).
+    pub producer: u64,
+    /// Sequence number, contiguous per publisher and key from 0.
+    pub seq: u64,
+    /// Tau the message refers to.
+    pub tau: f64,
+    /// Wall-clock time of sending, ns since the Unix epoch (excluded from checksums).
+    pub wall_ns: u64,
+}
+
+/// The header exactly as laid out on the wire.
+#[derive(Serialize, Deserialize)]
+struct RawHeader {
+    magic: [u8; 4],
+    version: u16,
+    kind: u16,
+    run: u32,
+    producer: u64,
+    seq: u64,
+    tau: f64,
+    wall_ns: u64,
+}
+
+/// A decoded message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Body {
+    /// See [`RunStart`].
+    RunStart(RunStart),
+    /// See [`Snapshot`].
+    Snapshot(Snapshot),
+    /// See [`CollisionBatch`].
+    CollisionBatch(CollisionBatch),
+    /// See [`Status`].
+    Status(Status),
+    /// See [`RunEnd`].
+    RunEnd(RunEnd),
+}
+
+impl Body {
+    /// The kind of this body.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Self::RunStart(_) => Kind::RunStart,
+            Self::Snapshot(_) => Kind::Snapshot,
+            Self::CollisionBatch(_) => Kind::CollisionBatch,
+            Self::Status(_) => Kind::Status,
+            Self::RunEnd(_) => Kind::RunEnd,
+        }
+    }
+}
+
+/// Why bytes could not be decoded (or a value encoded).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProtocolError {
+    /// Shorter than a header.
+    #[error("message of {0} bytes is shorter than the {HEADER_BYTES}-byte header")]
+    Short(usize),
+    /// Not a gran-node message.
+    #[error("not a gran-node message (magic {0:02x?}, expected \"GRAN\")")]
+    Magic([u8; 4]),
+    /// Another format version.
+    #[error("peer speaks wire format v{found}, this build speaks v{PROTOCOL_VERSION}")]
+    Version {
+        /// Version found in the message.
+        found: u16,
+    },
+    /// Unknown kind code.
+    #[error("unknown message kind {0}")]
+    Kind(u16),
+    /// Over the size limit.
+    #[error("message of {0} bytes exceeds the {MAX_MESSAGE}-byte limit")]
+    TooLarge(usize),
+    /// Bytes left after the body.
+    #[error("{0} trailing bytes after a {1} body")]
+    Trailing(usize, &'static str),
+    /// The body does not decode.
+    #[error("malformed {kind} body: {reason}")]
+    Body {
+        /// Kind name.
+        kind: &'static str,
+        /// What bincode or a blob check said.
+        reason: String,
+    },
+    /// A value could not be encoded.
+    #[error("cannot encode: {0}")]
+    Encode(String),
+}
+
+/// Encodes `header` (its kind is taken from `body`) and `body` into one message.
+pub fn encode(header: &Header, body: &Body) -> Result<Vec<u8>, ProtocolError> {
+    let raw = RawHeader {
+        magic: MAGIC,
+        version: PROTOCOL_VERSION,
+        kind: body.kind() as u16,
+        run: header.run,
+        producer: header.producer,
+        seq: header.seq,
+        tau: header.tau,
+        wall_ns: header.wall_ns,
+    };
+    let mut out = enc(&raw)?;
+    out.extend(match body {
+        Body::RunStart(b) => enc(b)?,
+        Body::Snapshot(b) => enc(b)?,
+        Body::CollisionBatch(b) => enc(b)?,
+        Body::Status(b) => enc(b)?,
+        Body::RunEnd(b) => enc(b)?,
+    });
+    if out.len() > MAX_MESSAGE {
+        return Err(ProtocolError::TooLarge(out.len()));
+    }
+    Ok(out)
+}
+
+fn enc<T: Serialize>(v: &T) -> Result<Vec<u8>, ProtocolError> {
+    bincode::serde::encode_to_vec(v, wire()).map_err(|e| ProtocolError::Encode(e.to_string()))
+}
+
+/// Decodes one message: header checks first (size, magic, version, kind), then the body.
+pub fn decode(bytes: &[u8]) -> Result<(Header, Body), ProtocolError> {
+    let header = decode_header(bytes)?;
+    let rest = &bytes[HEADER_BYTES..];
+    let body = match header.kind {
+        Kind::RunStart => Body::RunStart(dec(rest, header.kind)?),
+        Kind::Snapshot => Body::Snapshot(dec(rest, header.kind)?),
+        Kind::CollisionBatch => Body::CollisionBatch(dec(rest, header.kind)?),
+        Kind::Status => Body::Status(dec(rest, header.kind)?),
+        Kind::RunEnd => Body::RunEnd(dec(rest, header.kind)?),
+    };
+    Ok((header, body))
+}
+
+/// Decodes and checks only the header (cheap: recorders use it to index messages).
+pub fn decode_header(bytes: &[u8]) -> Result<Header, ProtocolError> {
+    if bytes.len() < HEADER_BYTES {
+        return Err(ProtocolError::Short(bytes.len()));
+    }
+    if bytes.len() > MAX_MESSAGE {
+        return Err(ProtocolError::TooLarge(bytes.len()));
+    }
+    let magic: [u8; 4] = [bytes[0], bytes[1], bytes[2], bytes[3]];
+    if magic != MAGIC {
+        return Err(ProtocolError::Magic(magic));
+    }
+    let found = u16::from_le_bytes([bytes[4], bytes[5]]);
+    if found != PROTOCOL_VERSION {
+        return Err(ProtocolError::Version { found });
+    }
+    let (raw, _): (RawHeader, usize) =
+        bincode::serde::decode_from_slice(&bytes[..HEADER_BYTES], wire()).map_err(|e| {
+            ProtocolError::Body {
+                kind: "header",
+                reason: e.to_string(),
+            }
+        })?;
+    let kind = Kind::from_code(raw.kind).ok_or(ProtocolError::Kind(raw.kind))?;
+    Ok(Header {
+        kind,
+        run: raw.run,
+        producer: raw.producer,
+        seq: raw.seq,
+        tau: raw.tau,
+        wall_ns: raw.wall_ns,
+    })
+}
+
+fn dec<T: serde::de::DeserializeOwned + body::Check>(
+    bytes: &[u8],
+    kind: Kind,
+) -> Result<T, ProtocolError> {
+    let (v, used): (T, usize) =
+        bincode::serde::decode_from_slice(bytes, wire()).map_err(|e| ProtocolError::Body {
+            kind: kind.as_str(),
+            reason: e.to_string(),
+        })?;
+    if used != bytes.len() {
+        return Err(ProtocolError::Trailing(bytes.len() - used, kind.as_str()));
+    }
+    v.check().map_err(|reason| ProtocolError::Body {
+        kind: kind.as_str(),
+        reason,
+    })?;
+    Ok(v)
+}
+
+/// Checksum of a body for [`RunEnd::checksum`]: xxh3-64 of the encoded message with the
+/// wall-clock field zeroed, folded in sequence order by the caller.
+pub fn fold_checksum(acc: u64, message: &[u8]) -> u64 {
+    let mut m = message.to_vec();
+    if m.len() >= HEADER_BYTES {
+        m[36..44].fill(0);
+    }
+    xxhash_rust::xxh3::xxh3_64_with_seed(&m, acc)
+}
+
+#[cfg(test)]
+mod tests;
