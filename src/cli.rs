@@ -33,6 +33,19 @@ pub enum Command {
     /// and prints collisions per CPU-second (user+sys of this process), events per
     /// collision and memory per disk; `--csv F` appends the rows to a CSV file.
     Bench(node::bench::BenchArgs),
+    /// Run the Zenoh router that every node connects to (tcp/127.0.0.1:7447 by default).
+    Router(node::router::RouterArgs),
+    /// Record every message on the bus (or a key expression) into an MCAP file.
+    ///
+    /// Writes each message unchanged, flushes every second, and reports at the end
+    /// whether every run arrived complete (exit 1 if not).
+    Record(node::record::RecordArgs),
+    /// Publish a recording back onto the bus (as fast as possible, or --rate X).
+    Replay(node::replay::ReplayArgs),
+    /// Show what a recording holds: runs, channels, counts, tau range, completeness.
+    Info(node::files::InfoArgs),
+    /// Save every readable message of a recording whose recorder was killed.
+    Recover(node::files::RecoverArgs),
 }
 
 /// Arguments shared by the nodes that read a scene.
@@ -52,6 +65,11 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Md(a) => node::md::main(&a),
         Command::Bench(a) => node::bench::main(&a),
+        Command::Router(a) => node::router::main(&a),
+        Command::Record(a) => node::record::main(&a),
+        Command::Replay(a) => node::replay::main(&a),
+        Command::Info(a) => node::files::info(&a),
+        Command::Recover(a) => node::files::recover(&a),
     };
     match result {
         Ok(code) => code,

@@ -14,6 +14,7 @@
 //!   nothing of files or transport.
 //! - [`theory`] holds kinetic-theory reference values as pure functions.
 //! - [`protocol`] is the versioned wire format and the key layout (transport comes next).
+//! - [`record`] writes and reads MCAP recordings of wire messages.
 //! - [`cli`] is the clap front end; [`node`] wires config, engines and outputs.
 #![warn(missing_docs)]
 
@@ -22,4 +23,6 @@ pub mod config;
 pub mod engine;
 pub mod node;
 pub mod protocol;
+pub mod record;
 pub mod theory;
+pub mod transport;

@@ -17,11 +17,14 @@ fn text(b: &[u8]) -> String {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [
-        vec!["--help"],
-        vec!["md", "--help"],
-        vec!["bench", "--help"],
-    ] {
+    let subs = [
+        "md", "bench", "router", "record", "replay", "info", "recover",
+    ];
+    for sub in subs
+        .iter()
+        .map(|s| vec![*s, "--help"])
+        .chain([vec!["--help"]])
+    {
         let o = gran(&sub);
         assert!(o.status.success(), "{sub:?}");
         assert!(
@@ -36,7 +39,14 @@ fn every_subcommand_has_help() {
 fn md_runs_a_scene_and_writes_its_outputs() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().to_str().expect("utf-8 path");
-    let o = gran(&["md", "--scene", "nodes/small-elastic.toml", "--out", out]);
+    let o = gran(&[
+        "md",
+        "--offline",
+        "--scene",
+        "nodes/small-elastic.toml",
+        "--out",
+        out,
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let stdout = text(&o.stdout);
     assert!(
@@ -66,7 +76,14 @@ fn the_same_scene_twice_gives_identical_files() {
     );
     for d in [&a, &b] {
         let out = d.path().to_str().expect("utf-8 path");
-        let o = gran(&["md", "--scene", "nodes/collapse-tc.toml", "--out", out]);
+        let o = gran(&[
+            "md",
+            "--offline",
+            "--scene",
+            "nodes/collapse-tc.toml",
+            "--out",
+            out,
+        ]);
         assert!(o.status.success(), "{}", text(&o.stderr));
     }
     let read = |d: &tempfile::TempDir| {
@@ -103,7 +120,7 @@ fn a_bad_scene_fails_with_one_line_naming_file_and_key() {
 
 #[test]
 fn a_collapsing_run_exits_3_with_the_diagnostic() {
-    let o = gran(&["md", "--scene", "nodes/collapse.toml"]);
+    let o = gran(&["md", "--offline", "--scene", "nodes/collapse.toml"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("inelastic collapse"));
 }

@@ -1,5 +1,7 @@
 //! Integration tests: one binary, one module per area.
+mod bus;
 mod cli;
 mod config_files;
 mod md_physics;
 mod util;
+mod wire;

@@ -3,11 +3,12 @@
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
 
-use super::{EXIT_COLLAPSE, load, progress, runs_of};
+use super::{EXIT_COLLAPSE, load, progress, publish, runs_of};
 use crate::cli::SceneArgs;
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::{Md, Outcome, RunReport};
 use crate::engine::{Control, Observer, Snapshot};
+use crate::transport::{Mode, TransportArgs};
 use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::Serialize;
@@ -15,6 +16,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
+use zenoh::Wait;
 
 /// Arguments of `gran-node md`.
 #[derive(Debug, clap::Args)]
@@ -24,6 +26,35 @@ pub struct MdArgs {
     /// Write DIR/<scene>/md/run-K.csv and run-K.json for every run.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Do not publish: run without a router (summary and --out files only).
+    #[arg(long)]
+    offline: bool,
+    /// Before the first run, wait for these roles to be up (e.g. record,analyze).
+    #[arg(long, value_delimiter = ',', value_name = "ROLES")]
+    wait_for: Vec<String>,
+    #[command(flatten)]
+    transport: TransportArgs,
+}
+
+/// Forwards everything to two observers; stops when either asks.
+struct Both<'a, A: Observer, B: Observer>(&'a mut A, &'a mut B);
+
+impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
+    fn on_collision(&mut self, c: &crate::engine::CollisionRecord) {
+        self.0.on_collision(c);
+        self.1.on_collision(c);
+    }
+    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+        let (a, b) = (self.0.on_snapshot(s), self.1.on_snapshot(s));
+        if a == Control::Stop || b == Control::Stop {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+    fn wants_collisions(&self) -> bool {
+        self.0.wants_collisions() || self.1.wants_collisions()
+    }
 }
 
 /// One row per snapshot.
@@ -94,19 +125,39 @@ struct RunJson<'a> {
 /// Runs `gran-node md`.
 pub fn main(a: &MdArgs) -> anyhow::Result<ExitCode> {
     let scenes = load(&a.scene.scene, EngineKind::Md)?;
+    let plan = scenes
+        .iter()
+        .map(|s| Ok((s, runs_of(s, a.scene.run)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let session = if a.offline {
+        None
+    } else {
+        Some(a.transport.open(Mode::Client)?)
+    };
+    if let Some(s) = &session {
+        super::wait_for_roles(s, &a.wait_for)?;
+    }
     let mut code = ExitCode::SUCCESS;
-    for scene in &scenes {
-        for k in runs_of(scene, a.scene.run)? {
-            if !run_one(scene, k, a.out.as_deref())? {
+    for (scene, runs) in plan {
+        for k in runs {
+            if !run_one(scene, k, a.out.as_deref(), session.as_ref())? {
                 code = ExitCode::from(EXIT_COLLAPSE);
             }
         }
     }
+    if let Some(s) = session {
+        s.close().wait().ok();
+    }
     Ok(code)
 }
 
-/// Runs replica `k`; false if it ended in collapse.
-fn run_one(scene: &Scene, k: u32, out: Option<&Path>) -> anyhow::Result<bool> {
+/// Runs replica `k`, publishing it on `session` if given; false if it collapsed.
+fn run_one(
+    scene: &Scene,
+    k: u32,
+    out: Option<&Path>,
+    session: Option<&zenoh::Session>,
+) -> anyhow::Result<bool> {
     let p = scene.md_params(k);
     let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
     let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
@@ -117,7 +168,20 @@ fn run_one(scene: &Scene, k: u32, out: Option<&Path>) -> anyhow::Result<bool> {
         bar,
         start,
     };
-    let report = md.run(&mut c);
+    let report = match session {
+        None => md.run(&mut c),
+        Some(s) => {
+            let mut stream = publish::stream(s, scene, "md", k)?;
+            let report = md.run(&mut Both(&mut c, &mut stream));
+            let (code, diag) = outcome_code(&report.outcome);
+            let sink =
+                stream.finish(code, report.events.collisions, report.tc_fraction(), &diag)?;
+            if let Some(e) = sink.error {
+                return Err(e.context(format!("{} run {k}", scene.name)));
+            }
+            report
+        }
+    };
     c.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     println!("{}", summary_line(scene, k, &report, wall));
@@ -134,6 +198,16 @@ fn run_one(scene: &Scene, k: u32, out: Option<&Path>) -> anyhow::Result<bool> {
         write_outputs(dir, scene, k, &report, &c.rows, wall)?;
     }
     Ok(!matches!(report.outcome, Outcome::Collapsed(_)))
+}
+
+/// The RunEnd outcome code and diagnostic of an outcome.
+fn outcome_code(o: &Outcome) -> (u8, String) {
+    match o {
+        Outcome::Completed => (0, String::new()),
+        Outcome::Stopped => (1, String::new()),
+        Outcome::Collapsed(c) => (2, c.to_string()),
+        Outcome::Stalled => (3, "no event left".into()),
+    }
 }
 
 fn outcome_name(o: &Outcome) -> &'static str {

@@ -3,8 +3,14 @@
 //! Owns: everything between the command line and the engines (files, terminals).
 
 pub mod bench;
+pub mod files;
 pub mod md;
 mod progress;
+mod publish;
+pub mod record;
+pub mod replay;
+pub mod router;
+mod signal;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};
 use std::path::Path;
@@ -46,4 +52,33 @@ pub fn runs_of(scene: &Scene, only: Option<u32>) -> anyhow::Result<Vec<u32>> {
         Some(k) => Ok(vec![k]),
         None => Ok((0..scene.runs).collect()),
     }
+}
+
+/// Waits (at most 30 s) until a liveliness token of every role in `roles` is up.
+pub fn wait_for_roles(session: &zenoh::Session, roles: &[String]) -> anyhow::Result<()> {
+    use zenoh::Wait;
+    for role in roles {
+        let id = crate::protocol::keys::Id::new("role", role)?;
+        let key = format!("gran/alive/{id}/*");
+        let up = crate::transport::wait_until(std::time::Duration::from_secs(30), || {
+            session
+                .liveliness()
+                .get(&key)
+                .timeout(std::time::Duration::from_millis(500))
+                .wait()
+                .is_ok_and(|r| r.into_iter().any(|x| x.result().is_ok()))
+        });
+        if !up {
+            anyhow::bail!("--wait-for {role}: no {role} node came up within 30 s");
+        }
+    }
+    Ok(())
+}
+
+/// Opens a recording, refusing files that are not MCAP with a one-line error.
+pub fn open_recording(path: &Path) -> anyhow::Result<std::fs::File> {
+    use anyhow::Context;
+    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    crate::record::check_magic(&f).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))
 }

@@ -169,8 +169,8 @@ pub struct RunEnd {
     pub snapshots: u64,
     /// Collision-batch messages sent (parts counted).
     pub batches: u64,
-    /// Checksum of all data messages before this one, in sequence order
-    /// (`super::fold_checksum`, seed 0).
+    /// Checksum of all data messages before this one, in sequence order: start from 0
+    /// and apply `super::fold_checksum` with each `super::message_hash`.
     pub checksum: u64,
     /// Fraction of inelastic-phase collisions made elastic by the TC model.
     pub tc_fraction: f64,

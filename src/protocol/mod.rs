@@ -25,6 +25,7 @@
 pub mod blob;
 pub mod body;
 pub mod keys;
+pub mod stream;
 
 use bincode::config::{Configuration, Fixint, Limit, LittleEndian};
 use serde::{Deserialize, Serialize};
@@ -282,14 +283,24 @@ fn dec<T: serde::de::DeserializeOwned + body::Check>(
     Ok(v)
 }
 
-/// Checksum of a body for [`RunEnd::checksum`]: xxh3-64 of the encoded message with the
-/// wall-clock field zeroed, folded in sequence order by the caller.
-pub fn fold_checksum(acc: u64, message: &[u8]) -> u64 {
-    let mut m = message.to_vec();
-    if m.len() >= HEADER_BYTES {
-        m[36..44].fill(0);
+/// Hash of one message for [`RunEnd::checksum`]: xxh3-64 of the encoded message with its
+/// wall-clock field (bytes 36..44) taken as zero.
+pub fn message_hash(message: &[u8]) -> u64 {
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    if message.len() >= HEADER_BYTES {
+        h.update(&message[..36]);
+        h.update(&[0; 8]);
+        h.update(&message[HEADER_BYTES..]);
+    } else {
+        h.update(message);
     }
-    xxhash_rust::xxh3::xxh3_64_with_seed(&m, acc)
+    h.digest()
+}
+
+/// Folds the next message hash into a run checksum (start from 0, fold in sequence
+/// order): `xxh3_64_with_seed(hash as 8 LE bytes, acc)`.
+pub fn fold_checksum(acc: u64, hash: u64) -> u64 {
+    xxhash_rust::xxh3::xxh3_64_with_seed(&hash.to_le_bytes(), acc)
 }
 
 #[cfg(test)]

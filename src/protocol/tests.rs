@@ -212,8 +212,13 @@ fn checksum_ignores_wall_clock_only() {
         &snapshot(),
     )
     .expect("e");
-    assert_eq!(fold_checksum(0, &a), fold_checksum(0, &b));
-    assert_ne!(fold_checksum(0, &a), fold_checksum(0, &c));
+    assert_eq!(message_hash(&a), message_hash(&b));
+    assert_ne!(message_hash(&a), message_hash(&c));
+    let (ha, hc) = (message_hash(&a), message_hash(&c));
+    assert_ne!(
+        fold_checksum(fold_checksum(0, ha), hc),
+        fold_checksum(fold_checksum(0, hc), ha)
+    );
 }
 
 proptest! {

@@ -1,0 +1,77 @@
+//! `gran-node info` and `gran-node recover`: looking into recordings.
+
+use crate::protocol::PROTOCOL_VERSION;
+use crate::record::recover;
+use anyhow::Context;
+use std::io::{BufReader, BufWriter};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `gran-node info`.
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    /// Recording (.mcap).
+    input: PathBuf,
+}
+
+/// Arguments of `gran-node recover`.
+#[derive(Debug, clap::Args)]
+pub struct RecoverArgs {
+    /// A recording whose recorder was killed (no summary, maybe a cut chunk).
+    input: PathBuf,
+    /// Where to write the complete recording.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    output: PathBuf,
+}
+
+/// Prints what a recording holds.
+pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
+    let size = std::fs::metadata(&a.input)
+        .with_context(|| format!("cannot open {}", a.input.display()))?
+        .len();
+    let file = super::open_recording(&a.input)?;
+    let i = recover::info(BufReader::new(file)).with_context(|| a.input.display().to_string())?;
+    println!(
+        "{}: {size} bytes, wire format v{PROTOCOL_VERSION}",
+        a.input.display()
+    );
+    println!(
+        "{} messages, {} payload bytes, {} channels",
+        i.messages,
+        i.bytes,
+        i.channels.len()
+    );
+    for (rk, r) in &i.runs {
+        let (t0, t1) = r.tau.unwrap_or((0.0, 0.0));
+        let kinds: Vec<String> = r.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let verdict = r.audit.verdict().map_or_else(|e| e, |()| "complete".into());
+        println!(
+            "run {}/{}/{}: tau {t0} to {t1}, {}; {verdict}",
+            rk.scene,
+            rk.engine,
+            rk.run,
+            kinds.join(", ")
+        );
+    }
+    if i.rejected > 0 {
+        println!("{} messages are not valid wire messages", i.rejected);
+    }
+    if let Some(d) = &i.damage {
+        println!("damaged or unfinished: {d} (use `gran-node recover`)");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Rewrites the readable part of a damaged recording into a complete one.
+pub fn recover(a: &RecoverArgs) -> anyhow::Result<ExitCode> {
+    let input = super::open_recording(&a.input)?;
+    let output = std::fs::File::create(&a.output)
+        .with_context(|| format!("cannot create {}", a.output.display()))?;
+    let (saved, damage) = recover::recover(BufReader::new(input), BufWriter::new(output))
+        .with_context(|| a.input.display().to_string())?;
+    println!("recovered {saved} messages into {}", a.output.display());
+    if let Some(d) = damage {
+        println!("{} ended early: {d}", a.input.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,113 @@
+//! An engine run on the bus: its messages on data keys, its metadata on a queryable,
+//! its presence as a liveliness token.
+//!
+//! Owns: [`BusSink`], the [`Sink`] an engine's [`RunStream`] writes to.
+
+use crate::config::Scene;
+use crate::engine::Control;
+use crate::protocol::keys::{self, Id, RunKey};
+use crate::protocol::stream::{RunStream, Sink};
+use crate::protocol::{Kind, RunStart};
+use crate::transport;
+use anyhow::Context;
+use zenoh::Wait;
+
+/// Publishes a run's messages; keeps its queryable and token alive while it lives.
+pub struct BusSink {
+    session: zenoh::Session,
+    run: RunKey,
+    _meta: zenoh::query::Queryable<()>,
+    _token: zenoh::liveliness::LivelinessToken,
+    /// First publishing error, if any (the run stops on it).
+    pub error: Option<anyhow::Error>,
+}
+
+impl Sink for BusSink {
+    fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control {
+        match transport::put(&self.session, &self.run.data(kind), kind, message) {
+            Ok(()) => Control::Continue,
+            Err(e) => {
+                self.error.get_or_insert(e);
+                Control::Stop
+            }
+        }
+    }
+}
+
+/// The metadata of run `k` of `scene` as the first message carries it.
+pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
+    let meta = serde_json::json!({
+        "scene": scene.name, "engine": engine, "density": scene.density,
+        "box_side": scene.box_side, "box_mfp": scene.box_mfp, "particles": scene.particles,
+        "restitution": scene.restitution, "warmup_tau": scene.warmup_tau,
+        "tau_max": scene.tau_max, "snapshot_every": scene.snapshot_every,
+        "collision_window": scene.collision_window, "runs": scene.runs, "seed": scene.seed,
+        "run": k, "run_seed": scene.run_seed(k), "md": format!("{:?}", scene.md),
+    });
+    RunStart {
+        scene: scene.name.clone(),
+        engine: engine.into(),
+        run: k,
+        seed: scene.run_seed(k),
+        particles: scene.particles as u32,
+        box_side: scene.box_side,
+        restitution: scene.restitution,
+        snapshot_every: scene.snapshot_every,
+        collision_window: scene.collision_window,
+        record_probability: 1.0,
+        software: env!("CARGO_PKG_VERSION").into(),
+        meta_json: meta.to_string(),
+    }
+}
+
+/// A stream for run `k` of `scene` on the bus.
+pub fn stream(
+    session: &zenoh::Session,
+    scene: &Scene,
+    engine: &str,
+    k: u32,
+) -> anyhow::Result<RunStream<BusSink>> {
+    let run = RunKey {
+        scene: Id::new("scene", &scene.name)?,
+        engine: Id::new("engine", engine)?,
+        run: k,
+    };
+    let start = run_start(scene, engine, k);
+    let start_bytes = crate::protocol::encode(
+        &crate::protocol::Header {
+            kind: Kind::RunStart,
+            run: k,
+            producer: 0,
+            seq: 0,
+            tau: 0.0,
+            wall_ns: 0,
+        },
+        &crate::protocol::Body::RunStart(start.clone()),
+    )?;
+    let meta_key = run.meta();
+    let meta = session
+        .declare_queryable(&meta_key)
+        .callback(move |q| {
+            let _ = q.reply(q.key_expr().clone(), start_bytes.clone()).wait();
+        })
+        .wait()
+        .map_err(|e| anyhow::anyhow!("declaring {meta_key}: {e}"))?;
+    let token_key = keys::alive(
+        &Id::new("role", engine)?,
+        &Id::new("id", &format!("{}-{k}-{}", scene.name, std::process::id()))?,
+    );
+    let token = session
+        .liveliness()
+        .declare_token(&token_key)
+        .wait()
+        .map_err(|e| anyhow::anyhow!("declaring {token_key}: {e}"))?;
+    let producer = crate::config::splitmix64(u64::from(std::process::id()) ^ u64::from(k) << 32);
+    let sink = BusSink {
+        session: session.clone(),
+        run,
+        _meta: meta,
+        _token: token,
+        error: None,
+    };
+    RunStream::new(sink, &start, producer).context("encoding the run start")
+}

@@ -1,0 +1,140 @@
+//! `gran-node record`: everything on the bus into an MCAP file, audited as it arrives.
+//!
+//! Owns: the recorder process. It subscribes (lossless FIFO: a slow disk slows the
+//! publishers rather than dropping data), writes every sample unchanged, flushes the
+//! open chunk every second (a killed recorder loses at most that second), and at the
+//! end reports per run whether every message arrived.
+
+use super::signal::Stop;
+use crate::protocol::keys::{self, Id, RunKey};
+use crate::protocol::stream::Audit;
+use crate::protocol::{self, Kind};
+use crate::record::Recorder;
+use crate::transport::{Mode, TransportArgs};
+use anyhow::Context;
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+/// Arguments of `gran-node record`.
+#[derive(Debug, clap::Args)]
+pub struct RecordArgs {
+    #[command(flatten)]
+    transport: TransportArgs,
+    /// Output file (.mcap).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    output: PathBuf,
+    /// Key expression to record.
+    #[arg(long, default_value = keys::ALL, value_name = "EXPR")]
+    key: String,
+    /// Stop after this many runs have ended (default: until SIGINT/SIGTERM).
+    #[arg(long, value_name = "N")]
+    runs: Option<u32>,
+    /// Stop after this many seconds without a message, once one has arrived.
+    #[arg(long, value_name = "SECONDS")]
+    idle: Option<f64>,
+}
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// Runs the recorder.
+pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
+    let stop = Stop::install();
+    let file = std::fs::File::create(&a.output)
+        .with_context(|| format!("cannot create {}", a.output.display()))?;
+    let meta = BTreeMap::from([("key".to_string(), a.key.clone())]);
+    let mut rec = Recorder::new(BufWriter::new(file), &meta)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    let session = a.transport.open(Mode::Client)?;
+    let sub = session
+        .declare_subscriber(&a.key)
+        .wait()
+        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", a.key))?;
+    let me = Id::new("id", &format!("record-{}", std::process::id()))?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys::alive(&Id::new("role", "record")?, &me))
+        .wait();
+    eprintln!(
+        "gran-node record: recording {} into {}",
+        a.key,
+        a.output.display()
+    );
+    let mut audits: BTreeMap<RunKey, Audit> = BTreeMap::new();
+    let (mut ended, mut last_msg, mut last_flush) = (0u32, None::<Instant>, Instant::now());
+    let mut rejected = 0u64;
+    while !stop.requested() {
+        if let Some(sample) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
+            let key = sample.key_expr().as_str().to_string();
+            let bytes = sample.payload().to_bytes().into_owned();
+            let publish = protocol::decode_header(&bytes).map_or(0, |h| h.wall_ns);
+            rec.write(&key, &bytes, now_ns(), publish)
+                .with_context(|| format!("writing {}", a.output.display()))?;
+            last_msg = Some(Instant::now());
+            if let Some((rk, _)) = RunKey::parse_data(&key) {
+                match protocol::decode(&bytes) {
+                    Ok((h, b)) => {
+                        audits.entry(rk).or_default().add(&h, &b, &bytes);
+                        ended += u32::from(h.kind == Kind::RunEnd);
+                    }
+                    Err(e) => {
+                        rejected += 1;
+                        eprintln!("gran-node record: rejected a message on {key}: {e}");
+                    }
+                }
+            }
+        }
+        if last_flush.elapsed() >= Duration::from_secs(1) {
+            rec.flush()
+                .with_context(|| format!("writing {}", a.output.display()))?;
+            last_flush = Instant::now();
+        }
+        if a.runs.is_some_and(|n| ended >= n) {
+            break;
+        }
+        if let (Some(idle), Some(t)) = (a.idle, last_msg) {
+            if t.elapsed().as_secs_f64() >= idle {
+                break;
+            }
+        }
+    }
+    let (messages, bytes) = (rec.messages, rec.bytes);
+    rec.finish()
+        .with_context(|| format!("finishing {}", a.output.display()))?;
+    session.close().wait().ok();
+    println!(
+        "recorded {messages} messages ({bytes} bytes) into {}",
+        a.output.display()
+    );
+    Ok(report(&audits, rejected))
+}
+
+/// Prints each run's verdict; failure if any run is incomplete.
+fn report(audits: &BTreeMap<RunKey, Audit>, rejected: u64) -> ExitCode {
+    let mut ok = rejected == 0;
+    for (rk, audit) in audits {
+        let name = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
+        match audit.verdict() {
+            Ok(()) => println!("run {name}: complete"),
+            Err(e) => {
+                ok = false;
+                eprintln!("gran-node record: run {name}: {e}");
+            }
+        }
+    }
+    if rejected > 0 {
+        eprintln!("gran-node record: {rejected} messages rejected (not valid wire messages)");
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}

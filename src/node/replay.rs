@@ -1,0 +1,81 @@
+//! `gran-node replay`: a recording back onto the bus, message by message.
+
+use super::signal::Stop;
+use crate::protocol::keys::RunKey;
+use crate::protocol::{self, Kind};
+use crate::record;
+use crate::transport::{self, Mode, TransportArgs};
+use anyhow::Context;
+use std::io::BufReader;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+/// Arguments of `gran-node replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// Recording to play (.mcap).
+    input: PathBuf,
+    #[command(flatten)]
+    transport: TransportArgs,
+    /// Play at X times the recorded pace (default: as fast as possible).
+    #[arg(long, value_name = "X")]
+    rate: Option<f64>,
+    /// Skip messages before this tau.
+    #[arg(long, value_name = "TAU")]
+    from: Option<f64>,
+    /// Skip messages after this tau.
+    #[arg(long, value_name = "TAU")]
+    to: Option<f64>,
+    /// Play only keys that start with this prefix.
+    #[arg(long, value_name = "PREFIX")]
+    key: Option<String>,
+}
+
+/// Replays the recording.
+pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    let stop = Stop::install();
+    let file = super::open_recording(&a.input)?;
+    let session = a.transport.open(Mode::Client)?;
+    let start = Instant::now();
+    let (mut first, mut sent) = (None::<u64>, 0u64);
+    for m in record::read(BufReader::new(file)) {
+        if stop.requested() {
+            break;
+        }
+        let m = m.with_context(|| format!("reading {}", a.input.display()))?;
+        if !wanted(a, &m) {
+            continue;
+        }
+        if let Some(rate) = a.rate.filter(|r| *r > 0.0) {
+            let t0 = *first.get_or_insert(m.log_time);
+            let due = Duration::from_nanos(((m.log_time - t0) as f64 / rate) as u64);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        let kind = RunKey::parse_data(&m.key).map_or(Kind::Snapshot, |(_, k)| k);
+        transport::put(&session, &m.key, kind, m.data)?;
+        sent += 1;
+    }
+    session.close().wait().ok();
+    println!("replayed {sent} messages from {}", a.input.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn wanted(a: &ReplayArgs, m: &record::Recorded) -> bool {
+    if a.key
+        .as_ref()
+        .is_some_and(|p| !m.key.starts_with(p.as_str()))
+    {
+        return false;
+    }
+    if a.from.is_none() && a.to.is_none() {
+        return true;
+    }
+    let Ok(h) = protocol::decode_header(&m.data) else {
+        return true;
+    };
+    a.from.is_none_or(|f| h.tau >= f) && a.to.is_none_or(|t| h.tau <= t)
+}

@@ -1,0 +1,301 @@
+//! From engine reports to wire messages, and back to a verdict on completeness.
+//!
+//! Owns: [`RunStream`], an [`Observer`] that turns one run's collisions and snapshots
+//! into encoded messages (sequence numbers, collision batches per snapshot interval,
+//! parts under [`MAX_MESSAGE`], the [`RunEnd`] totals and checksum) and hands them to a
+//! [`Sink`]; and [`Audit`], which a receiver feeds with every message of a run to learn
+//! whether anything is missing.
+//!
+//! Sequence numbers: one counter for a run's data messages (run start, snapshots,
+//! collision batches, run end), contiguous from 0; status messages count separately.
+
+use super::blob::{self, WireRecord};
+use super::{
+    Body, CollisionBatch, Header, Kind, MAX_MESSAGE, ProtocolError, RunEnd, RunStart, Snapshot,
+    encode, fold_checksum, message_hash,
+};
+use crate::engine::{CollisionRecord, Control, Observer, Snapshot as EngineSnapshot};
+use serde_bytes::ByteBuf;
+use std::collections::BTreeMap;
+
+/// Where encoded messages go (a Zenoh publisher, a file, a test vector).
+pub trait Sink {
+    /// Takes one encoded message of `kind`; `Control::Stop` asks the run to stop.
+    fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control;
+}
+
+/// Room left for the envelope and body fields when splitting blobs into parts.
+const PART_SLACK: usize = 4096;
+
+/// Encodes one run's reports into messages.
+pub struct RunStream<S: Sink> {
+    sink: S,
+    run: u32,
+    producer: u64,
+    seq: u64,
+    status_seq: u64,
+    checksum: u64,
+    snapshots: u64,
+    batches: u64,
+    every: f64,
+    records: Vec<u8>,
+    interval_collisions: u64,
+    last: Option<(i64, f64, u64)>,
+    failed: Option<ProtocolError>,
+    stop: bool,
+}
+
+impl<S: Sink> RunStream<S> {
+    /// A stream that starts by sending `start`.
+    pub fn new(sink: S, start: &RunStart, producer: u64) -> Result<Self, ProtocolError> {
+        let mut s = Self {
+            sink,
+            run: start.run,
+            producer,
+            seq: 0,
+            status_seq: 0,
+            checksum: 0,
+            snapshots: 0,
+            batches: 0,
+            every: start.snapshot_every,
+            records: Vec::new(),
+            interval_collisions: 0,
+            last: None,
+            failed: None,
+            stop: false,
+        };
+        s.data(0.0, Body::RunStart(start.clone()))?;
+        Ok(s)
+    }
+
+    fn header(&self, kind: Kind, seq: u64, tau: f64) -> Header {
+        Header {
+            kind,
+            run: self.run,
+            producer: self.producer,
+            seq,
+            tau,
+            wall_ns: wall_ns(),
+        }
+    }
+
+    /// Encodes and sends one data message (counted in the checksum).
+    fn data(&mut self, tau: f64, body: Body) -> Result<(), ProtocolError> {
+        let kind = body.kind();
+        let bytes = encode(&self.header(kind, self.seq, tau), &body)?;
+        self.seq += 1;
+        if kind != Kind::RunEnd {
+            self.checksum = fold_checksum(self.checksum, message_hash(&bytes));
+        }
+        if self.sink.send(kind, bytes) == Control::Stop {
+            self.stop = true;
+        }
+        Ok(())
+    }
+
+    /// Sends a status message (own sequence numbers, not in the checksum).
+    pub fn status(&mut self, tau: f64, status: super::Status) -> Result<(), ProtocolError> {
+        let bytes = encode(
+            &self.header(Kind::Status, self.status_seq, tau),
+            &Body::Status(status),
+        )?;
+        self.status_seq += 1;
+        self.sink.send(Kind::Status, bytes);
+        Ok(())
+    }
+
+    /// Sends the collision records gathered since the last snapshot.
+    fn flush_batch(&mut self, interval: i64, time0: f64) -> Result<(), ProtocolError> {
+        let per_part = (MAX_MESSAGE - PART_SLACK) / blob::RECORD_BYTES * blob::RECORD_BYTES;
+        let records = std::mem::take(&mut self.records);
+        let parts = records.len().div_ceil(per_part).max(1);
+        for (part, chunk) in chunks(&records, per_part, parts).enumerate() {
+            let body = CollisionBatch {
+                interval,
+                time0,
+                probability: 1.0,
+                collisions: self.interval_collisions,
+                part: part as u32,
+                parts: parts as u32,
+                records: ByteBuf::from(chunk.to_vec()),
+            };
+            self.data(interval as f64 * self.every, Body::CollisionBatch(body))?;
+            self.batches += 1;
+        }
+        self.interval_collisions = 0;
+        self.records = records;
+        self.records.clear();
+        Ok(())
+    }
+
+    fn send_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Result<(), ProtocolError> {
+        let per_part = (MAX_MESSAGE - PART_SLACK) / blob::SNAPSHOT_BYTES_PER_PARTICLE;
+        let n = s.pos.len();
+        let parts = n.div_ceil(per_part).max(1);
+        for part in 0..parts {
+            let (a, b) = (part * per_part, ((part + 1) * per_part).min(n));
+            let body = Snapshot {
+                index: s.index,
+                time: s.time,
+                collisions: s.collisions,
+                elastic: u8::from(s.elastic),
+                velocity_scale: s.velocity_scale,
+                energy_scale: s.energy_scale,
+                particles: n as u32,
+                first: a as u32,
+                part: part as u32,
+                parts: parts as u32,
+                data: ByteBuf::from(blob::encode_snapshot(&s.pos[a..b], &s.vel[a..b])),
+            };
+            self.data(s.tau, Body::Snapshot(body))?;
+            self.snapshots += 1;
+        }
+        Ok(())
+    }
+
+    /// Sends [`RunEnd`] and returns the sink.
+    pub fn finish(
+        mut self,
+        outcome: u8,
+        collisions: u64,
+        tc: f64,
+        diag: &str,
+    ) -> Result<S, ProtocolError> {
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
+        let end = RunEnd {
+            outcome,
+            collisions,
+            snapshots: self.snapshots,
+            batches: self.batches,
+            checksum: self.checksum,
+            tc_fraction: tc,
+            diagnostic: diag.to_string(),
+        };
+        let tau = self.last.map_or(0.0, |(k, _, _)| k as f64 * self.every);
+        self.data(tau, Body::RunEnd(end))?;
+        Ok(self.sink)
+    }
+}
+
+/// `parts` slices of at most `per` bytes covering `b` (one empty slice if `b` is empty).
+fn chunks(b: &[u8], per: usize, parts: usize) -> impl Iterator<Item = &[u8]> {
+    (0..parts).map(move |k| &b[(k * per).min(b.len())..((k + 1) * per).min(b.len())])
+}
+
+fn wall_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+impl<S: Sink> Observer for RunStream<S> {
+    fn on_collision(&mut self, c: &CollisionRecord) {
+        let time0 = self.last.map_or(0.0, |(_, t, _)| t);
+        WireRecord::from_engine(c, time0).write(&mut self.records);
+        self.interval_collisions += 1;
+    }
+
+    fn on_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Control {
+        let result = (|| {
+            if let Some((k, t, _)) = self.last {
+                self.flush_batch(k, t)?;
+            }
+            self.send_snapshot(s)
+        })();
+        self.last = Some((s.index, s.time, s.collisions));
+        if let Err(e) = result {
+            self.failed = Some(e);
+            return Control::Stop;
+        }
+        if self.stop {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}
+
+/// What a receiver saw of one run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Audit {
+    seen: BTreeMap<u64, u64>,
+    /// Totals announced by the run's end, once received.
+    pub end: Option<RunEnd>,
+    /// Snapshot messages received.
+    pub snapshots: u64,
+    /// Collision-batch messages received.
+    pub batches: u64,
+    /// Duplicate sequence numbers received.
+    pub duplicates: u64,
+    end_seq: Option<u64>,
+}
+
+impl Audit {
+    /// Records one data message (status messages are not audited).
+    pub fn add(&mut self, header: &Header, body: &Body, message: &[u8]) {
+        if header.kind == Kind::Status {
+            return;
+        }
+        let hash = message_hash(message);
+        if self.seen.insert(header.seq, hash).is_some() {
+            self.duplicates += 1;
+            return;
+        }
+        match body {
+            Body::Snapshot(_) => self.snapshots += 1,
+            Body::CollisionBatch(_) => self.batches += 1,
+            Body::RunEnd(e) => {
+                self.end = Some(e.clone());
+                self.end_seq = Some(header.seq);
+            }
+            _ => {}
+        }
+    }
+
+    /// Sequence numbers missing below the run end (or below the highest seen).
+    pub fn missing(&self) -> Vec<u64> {
+        let top = self
+            .end_seq
+            .or(self.seen.keys().next_back().map(|&s| s + 1))
+            .unwrap_or(0);
+        (0..top).filter(|s| !self.seen.contains_key(s)).collect()
+    }
+
+    /// `Ok` if the run ended and every message before its end arrived intact.
+    pub fn verdict(&self) -> Result<(), String> {
+        let Some(end) = &self.end else {
+            return Err(format!(
+                "incomplete: no run end ({} messages seen)",
+                self.seen.len()
+            ));
+        };
+        let missing = self.missing();
+        if !missing.is_empty() {
+            return Err(format!(
+                "{} messages missing (first seq {})",
+                missing.len(),
+                missing[0]
+            ));
+        }
+        let end_seq = self.end_seq.unwrap_or(0);
+        let sum = self
+            .seen
+            .range(..end_seq)
+            .fold(0, |a, (_, &h)| fold_checksum(a, h));
+        if sum != end.checksum {
+            return Err(format!(
+                "checksum differs: {sum:016x} received, run end says {:016x}",
+                end.checksum
+            ));
+        }
+        if (self.snapshots, self.batches) != (end.snapshots, end.batches) {
+            return Err(format!(
+                "counts differ: {} snapshots and {} batches received, run end says {} and {}",
+                self.snapshots, self.batches, end.snapshots, end.batches
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,232 @@
+//! MCAP recordings: writing messages as they arrive, reading them back.
+//!
+//! Owns: the recording format. One MCAP channel per key expression, every channel
+//! with the schema [`SCHEMA_NAME`] (the wire format version is in the name and in the
+//! file metadata), message encoding [`ENCODING`], zstd chunks. Messages are stored as
+//! received: the payload is the wire message unchanged, so a recording replays
+//! bit-exactly. Generic over `Write + Seek` / `Read`, so tests need no disk.
+//! Must not touch: transport; the nodes feed it.
+
+pub mod recover;
+
+use crate::protocol::PROTOCOL_VERSION;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+use std::collections::{BTreeMap, HashMap};
+use std::io::{Read, Seek, Write};
+
+/// Name of the schema every channel carries.
+pub const SCHEMA_NAME: &str = "gran-node.wire.v1";
+/// Message encoding of every channel (the gran-node wire format, see `protocol`).
+pub const ENCODING: &str = "x-gran-bincode";
+/// Uncompressed chunk size: what a killed recorder can lose at most, with `flush`.
+pub const CHUNK_BYTES: u64 = 1 << 20;
+
+/// Errors of reading or writing a recording.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The MCAP library refused.
+    #[error("mcap: {0}")]
+    Mcap(#[from] mcap::McapError),
+    /// A file of another wire format version.
+    #[error("recording of wire format {found}, this build reads {PROTOCOL_VERSION}")]
+    Version {
+        /// The version the file declares.
+        found: String,
+    },
+    /// Not a gran-node recording.
+    #[error("not a gran-node recording: {0}")]
+    Foreign(String),
+}
+
+/// Writes messages into an MCAP file.
+pub struct Recorder<W: Write + Seek> {
+    writer: Writer<W>,
+    schema: u16,
+    channels: HashMap<String, u16>,
+    sequence: HashMap<u16, u32>,
+    /// Messages written.
+    pub messages: u64,
+    /// Payload bytes written.
+    pub bytes: u64,
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a recording; `meta` goes into the file's `gran-node` metadata record.
+    pub fn new(w: W, meta: &BTreeMap<String, String>) -> Result<Self, RecordError> {
+        let mut writer = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
+            .profile("gran-node")
+            .library(concat!("gran-node ", env!("CARGO_PKG_VERSION")))
+            .create(w)?;
+        let about = "gran-node wire messages: 44-byte header then body; see README, Wire format";
+        let schema = writer.add_schema(SCHEMA_NAME, ENCODING, about.as_bytes())?;
+        let mut metadata = meta.clone();
+        metadata.insert("wire_format".into(), PROTOCOL_VERSION.to_string());
+        metadata.insert("software".into(), env!("CARGO_PKG_VERSION").into());
+        writer.write_metadata(&Metadata {
+            name: "gran-node".into(),
+            metadata,
+        })?;
+        Ok(Self {
+            writer,
+            schema,
+            channels: HashMap::new(),
+            sequence: HashMap::new(),
+            messages: 0,
+            bytes: 0,
+        })
+    }
+
+    /// Appends one message received on `key` at `log_time` (ns), published at
+    /// `publish_time` (ns).
+    pub fn write(
+        &mut self,
+        key: &str,
+        payload: &[u8],
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<(), RecordError> {
+        let channel = match self.channels.get(key) {
+            Some(&c) => c,
+            None => {
+                let c = self
+                    .writer
+                    .add_channel(self.schema, key, ENCODING, &BTreeMap::new())?;
+                self.channels.insert(key.to_string(), c);
+                c
+            }
+        };
+        let seq = self.sequence.entry(channel).or_insert(0);
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time,
+            publish_time,
+        };
+        *seq = seq.wrapping_add(1);
+        self.writer.write_to_known_channel(&header, payload)?;
+        self.messages += 1;
+        self.bytes += payload.len() as u64;
+        Ok(())
+    }
+
+    /// Closes the open chunk, so that it survives a crash of this process.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        Ok(self.writer.flush()?)
+    }
+
+    /// Writes the summary and footer; the file is complete afterwards.
+    pub fn finish(mut self) -> Result<W, RecordError> {
+        self.writer.finish()?;
+        Ok(self.writer.into_inner())
+    }
+}
+
+/// One recorded message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorded {
+    /// Key expression it was received on.
+    pub key: String,
+    /// The wire message.
+    pub data: Vec<u8>,
+    /// When the recorder received it (ns since the Unix epoch).
+    pub log_time: u64,
+    /// When the publisher sent it (ns since the Unix epoch).
+    pub publish_time: u64,
+}
+
+/// The 8 bytes every MCAP file starts with.
+pub const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Checks that a file starts like an MCAP file (before a reader makes less clear errors).
+pub fn check_magic<R: Read>(mut r: R) -> Result<(), RecordError> {
+    let mut head = [0u8; 8];
+    let n = r
+        .read(&mut head)
+        .map_err(|e| RecordError::Foreign(e.to_string()))?;
+    if n < 8 || &head != MCAP_MAGIC {
+        return Err(RecordError::Foreign("not an MCAP file (bad magic)".into()));
+    }
+    Ok(())
+}
+
+/// Reads the messages of a recording in file order. Stops with an error at the first
+/// damaged record (a truncated file yields every complete chunk, then the error).
+pub fn read<R: Read>(r: R) -> impl Iterator<Item = Result<Recorded, RecordError>> {
+    let mut checked = false;
+    mcap::io::MessageReader::new(r).map(move |m| {
+        let m = m?;
+        if !checked {
+            check_channel(&m.channel)?;
+            checked = true;
+        }
+        Ok(Recorded {
+            key: m.channel.topic.clone(),
+            data: m.data.into_owned(),
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        })
+    })
+}
+
+/// Refuses channels that are not gran-node wire messages of this version.
+fn check_channel(c: &mcap::Channel<'_>) -> Result<(), RecordError> {
+    if c.message_encoding != ENCODING {
+        return Err(RecordError::Foreign(format!(
+            "channel {} has message encoding {:?}",
+            c.topic, c.message_encoding
+        )));
+    }
+    match &c.schema {
+        Some(s) if s.name == SCHEMA_NAME => Ok(()),
+        Some(s) => Err(RecordError::Version {
+            found: s.name.clone(),
+        }),
+        None => Err(RecordError::Foreign(format!(
+            "channel {} has no schema",
+            c.topic
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    fn recording(n: usize) -> Vec<u8> {
+        let mut r = Recorder::new(Cursor::new(Vec::new()), &BTreeMap::new()).expect("new");
+        for k in 0..n {
+            let key = if k % 2 == 0 {
+                "gran/data/a/md/0/snapshot"
+            } else {
+                "gran/data/a/md/0/status"
+            };
+            r.write(key, &[k as u8; 1000], k as u64, k as u64)
+                .expect("write");
+        }
+        r.finish().expect("finish").into_inner()
+    }
+
+    #[test]
+    fn messages_come_back_in_order_and_unchanged() {
+        let bytes = recording(50);
+        let got: Vec<Recorded> = read(Cursor::new(&bytes))
+            .collect::<Result<_, _>>()
+            .expect("read");
+        assert_eq!(got.len(), 50);
+        for (k, m) in got.iter().enumerate() {
+            assert_eq!(m.data, vec![k as u8; 1000]);
+            assert_eq!(m.log_time, k as u64);
+        }
+        assert_eq!(got[1].key, "gran/data/a/md/0/status");
+    }
+
+    #[test]
+    fn a_file_that_is_not_mcap_is_an_error() {
+        let mut it = read(Cursor::new(b"definitely not an mcap file".to_vec()));
+        assert!(matches!(it.next(), Some(Err(RecordError::Mcap(_)))));
+    }
+}

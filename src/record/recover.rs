@@ -1,0 +1,140 @@
+//! `info` and `recover`: what a recording holds, and saving what a killed recorder left.
+//!
+//! Owns: the linear scan of a possibly damaged recording, the per-run summary of its
+//! messages (counts, tau range, completeness from the wire audit) and the rewrite of
+//! every readable message into a complete file.
+
+use super::{RecordError, Recorded, Recorder, read};
+use crate::protocol::keys::RunKey;
+use crate::protocol::stream::Audit;
+use crate::protocol::{self, Body};
+use std::collections::BTreeMap;
+use std::io::{Read, Seek, Write};
+
+/// What one run's messages in a recording add up to.
+#[derive(Debug, Clone, Default)]
+pub struct RunInfo {
+    /// Messages per kind name.
+    pub kinds: BTreeMap<&'static str, u64>,
+    /// Smallest and largest tau seen.
+    pub tau: Option<(f64, f64)>,
+    /// Sequence audit of the run's data messages.
+    pub audit: Audit,
+}
+
+/// Summary of a recording.
+#[derive(Debug, Clone, Default)]
+pub struct Info {
+    /// Per run.
+    pub runs: BTreeMap<RunKey, RunInfo>,
+    /// Messages per key.
+    pub channels: BTreeMap<String, u64>,
+    /// Messages read.
+    pub messages: u64,
+    /// Payload bytes read.
+    pub bytes: u64,
+    /// Messages that are not valid wire messages (counted, skipped).
+    pub rejected: u64,
+    /// Why the scan stopped early, if it did (damaged or unfinished file).
+    pub damage: Option<String>,
+}
+
+impl Info {
+    fn add(&mut self, m: &Recorded) {
+        self.messages += 1;
+        self.bytes += m.data.len() as u64;
+        *self.channels.entry(m.key.clone()).or_default() += 1;
+        let (Some((rk, _)), Ok((h, b))) = (RunKey::parse_data(&m.key), protocol::decode(&m.data))
+        else {
+            if m.key.starts_with("gran/data/") {
+                self.rejected += 1;
+            }
+            return;
+        };
+        let run = self.runs.entry(rk).or_default();
+        *run.kinds.entry(h.kind.as_str()).or_default() += 1;
+        run.tau = Some(
+            run.tau
+                .map_or((h.tau, h.tau), |(a, z)| (a.min(h.tau), z.max(h.tau))),
+        );
+        if !matches!(b, Body::Status(_)) {
+            run.audit.add(&h, &b, &m.data);
+        }
+    }
+}
+
+/// Scans a recording from start to end (or to the first damage).
+pub fn info<R: Read>(r: R) -> Result<Info, RecordError> {
+    let mut info = Info::default();
+    for m in read(r) {
+        match m {
+            Ok(m) => info.add(&m),
+            Err(RecordError::Mcap(e)) if info.messages > 0 => {
+                info.damage = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(info)
+}
+
+/// Copies every readable message of `input` into a new, complete recording; returns
+/// the number of messages saved and why the input ended early, if it did.
+pub fn recover<R: Read, W: Write + Seek>(
+    input: R,
+    output: W,
+) -> Result<(u64, Option<String>), RecordError> {
+    let mut out = Recorder::new(
+        output,
+        &BTreeMap::from([("recovered".into(), "true".into())]),
+    )?;
+    let mut damage = None;
+    for m in read(input) {
+        match m {
+            Ok(m) => out.write(&m.key, &m.data, m.log_time, m.publish_time)?,
+            Err(RecordError::Mcap(e)) => {
+                damage = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let saved = out.messages;
+    out.finish()?;
+    Ok((saved, damage))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    #[test]
+    fn a_truncated_recording_gives_back_every_complete_chunk() {
+        let mut r = Recorder::new(Cursor::new(Vec::new()), &BTreeMap::new()).expect("new");
+        for k in 0..3000u32 {
+            r.write(
+                "gran/data/a/md/0/status",
+                &k.to_le_bytes().repeat(300),
+                1,
+                1,
+            )
+            .expect("write");
+            if k == 999 {
+                r.flush().expect("flush");
+            }
+        }
+        r.flush().expect("flush");
+        let full = r.finish().expect("finish").into_inner();
+        // Cut inside the last chunks: at least the first flushed 1000 survive.
+        let cut = &full[..full.len() * 6 / 10];
+        let mut out = Cursor::new(Vec::new());
+        let (saved, damage) = recover(Cursor::new(cut), &mut out).expect("recover");
+        assert!((1000..3000).contains(&saved), "saved {saved}");
+        assert!(damage.is_some());
+        let again = info(Cursor::new(out.into_inner())).expect("info");
+        assert_eq!(again.messages, saved);
+        assert!(again.damage.is_none());
+    }
+}

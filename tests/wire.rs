@@ -1,0 +1,105 @@
+//! Engine to wire and back, in memory: every message decodes, the audit finds nothing
+//! missing, and the decoded data equal the engine's own.
+
+use crate::util::params;
+use gran_node::engine::md::Md;
+use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot};
+use gran_node::protocol::stream::{Audit, RunStream, Sink};
+use gran_node::protocol::{self, Body, Kind, RunStart, blob};
+
+#[derive(Default)]
+struct Messages(Vec<Vec<u8>>);
+
+impl Sink for &mut Messages {
+    fn send(&mut self, _kind: Kind, message: Vec<u8>) -> Control {
+        self.0.push(message);
+        Control::Continue
+    }
+}
+
+/// Keeps the engine's own view next to the stream's.
+struct Tee<'a, S: Sink> {
+    stream: RunStream<S>,
+    snaps: &'a mut Vec<(Vec<glam::DVec2>, Vec<glam::DVec2>)>,
+    records: &'a mut Vec<CollisionRecord>,
+}
+
+impl<S: Sink> Observer for Tee<'_, S> {
+    fn on_collision(&mut self, c: &CollisionRecord) {
+        self.records.push(*c);
+        self.stream.on_collision(c);
+    }
+    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+        self.snaps.push((s.pos.to_vec(), s.vel.to_vec()));
+        self.stream.on_snapshot(s)
+    }
+}
+
+fn start() -> RunStart {
+    RunStart {
+        scene: "wire-test".into(),
+        engine: "md".into(),
+        run: 0,
+        seed: 3,
+        particles: 400,
+        box_side: (400.0f64 / 0.05).sqrt(),
+        restitution: 0.9,
+        snapshot_every: 1.0,
+        collision_window: 5.0,
+        record_probability: 1.0,
+        software: env!("CARGO_PKG_VERSION").into(),
+        meta_json: "{}".into(),
+    }
+}
+
+#[test]
+fn a_run_streams_completely_and_decodes_to_the_engines_data() {
+    let mut messages = Messages::default();
+    let (mut snaps, mut records) = (vec![], vec![]);
+    let stream = RunStream::new(&mut messages, &start(), 1).expect("start");
+    let mut tee = Tee {
+        stream,
+        snaps: &mut snaps,
+        records: &mut records,
+    };
+    let report = Md::new(params(400, 0.05, 0.9, 2.0, 6.0, 1.0, 3))
+        .expect("md")
+        .run(&mut tee);
+    tee.stream
+        .finish(0, report.events.collisions, 0.0, "")
+        .expect("finish");
+
+    let mut audit = Audit::default();
+    let (mut got_snaps, mut got_records) = (vec![], vec![]);
+    for m in &messages.0 {
+        let (h, b) = protocol::decode(m).expect("decodes");
+        audit.add(&h, &b, m);
+        match b {
+            Body::Snapshot(s) => got_snaps.push(blob::decode_snapshot(&s.data)),
+            Body::CollisionBatch(c) => got_records.extend(blob::records(&c.records)),
+            _ => {}
+        }
+    }
+    audit.verdict().expect("complete");
+    assert_eq!(got_snaps.len(), snaps.len());
+    for (a, b) in got_snaps.iter().zip(&snaps) {
+        assert_eq!(a, b, "snapshot data must be bit-identical");
+    }
+    // Records after the last snapshot are not in any interval; the run ends on a
+    // snapshot, so every record is in a batch.
+    assert_eq!(got_records.len() as u64, report.events.collisions);
+    for (w, c) in got_records.iter().zip(&records) {
+        assert_eq!((w.i, w.j), (c.i, c.j));
+        assert!((w.sigma_hat() - c.sigma_hat).length() < 1e-6);
+        assert_eq!(w.restitution, c.restitution as f32);
+    }
+    // A lost message is found, and named.
+    let mut partial = Audit::default();
+    for (k, m) in messages.0.iter().enumerate().filter(|(k, _)| *k != 5) {
+        let (h, b) = protocol::decode(m).expect("decodes");
+        partial.add(&h, &b, m);
+        let _ = k;
+    }
+    let err = partial.verdict().expect_err("gap");
+    assert!(err.contains("1 messages missing (first seq 5)"), "{err}");
+}
