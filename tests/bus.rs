@@ -321,3 +321,77 @@ fn bad_recordings_give_one_line_errors() {
         "{err}"
     );
 }
+
+#[test]
+fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::{Arc, Mutex};
+    use zenoh::Wait;
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    // About 85 messages of 0.3 to 0.5 MB: far more than the transport buffers hold.
+    let scene = dir.path().join("heavy.toml");
+    std::fs::write(
+        &scene,
+        "[scene]\nname = \"heavy\"\nengine = \"md\"\ndensity = 0.05\nbox_mfp = 80.0\n\
+         restitution = 0.9\nwarmup_tau = 1.0\ntau_max = 20.0\nsnapshot_every = 0.5\n\
+         collision_window = 5.0\nruns = 1\nseed = 3\n",
+    )
+    .expect("scene");
+    let mut cfg = zenoh::Config::default();
+    cfg.insert_json5("mode", "\"client\"").expect("mode");
+    cfg.insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+        .expect("connect");
+    cfg.insert_json5("scouting/multicast/enabled", "false")
+        .expect("scouting");
+    let session = zenoh::open(cfg).wait().expect("open");
+    let received = Arc::new(AtomicU64::new(0));
+    let audit = Arc::new(Mutex::new(Audit::default()));
+    let (r, a) = (received.clone(), audit.clone());
+    let _sub = session
+        .declare_subscriber("gran/data/heavy/**")
+        .callback(move |s| {
+            std::thread::sleep(Duration::from_millis(50));
+            let bytes = s.payload().to_bytes().into_owned();
+            if let Ok((h, b)) = protocol::decode(&bytes) {
+                a.lock().expect("audit").add(&h, &b, &bytes);
+            }
+            r.fetch_add(1, Ordering::SeqCst);
+        })
+        .wait()
+        .expect("subscribe");
+    let _token = session
+        .liveliness()
+        .declare_token("gran/alive/slow/test")
+        .wait()
+        .expect("token");
+    let md = spawn(&[
+        "md",
+        "--connect",
+        &ep,
+        "--scene",
+        scene.to_str().expect("utf-8"),
+        "--wait-for",
+        "slow",
+    ]);
+    assert!(finish(md, Duration::from_secs(120)).status.success());
+    let at_publisher_exit = received.load(Ordering::SeqCst);
+    let end = Instant::now() + Duration::from_secs(60);
+    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    audit
+        .lock()
+        .expect("audit")
+        .verdict()
+        .expect("every message arrived");
+    let total = received.load(Ordering::SeqCst);
+    eprintln!("slow subscriber: {at_publisher_exit} of {total} consumed when the publisher exited");
+    // Without back-pressure the engine (0.5 s of work) would finish while the subscriber
+    // (50 ms a message) had seen about 10; with it, it cannot run ahead by more than
+    // what the transport buffers hold.
+    assert!(
+        at_publisher_exit * 2 >= total,
+        "publisher finished when only {at_publisher_exit} of {total} messages were consumed"
+    );
+}

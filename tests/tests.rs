@@ -3,5 +3,6 @@ mod bus;
 mod cli;
 mod config_files;
 mod md_physics;
+mod recordings;
 mod util;
 mod wire;

@@ -81,6 +81,17 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
             if let Some((rk, _)) = RunKey::parse_data(&key) {
                 match protocol::decode(&bytes) {
                     Ok((h, b)) => {
+                        if let protocol::Body::RunStart(st) = &b {
+                            let meta = BTreeMap::from([
+                                ("scene".to_string(), st.meta_json.clone()),
+                                ("software".to_string(), st.software.clone()),
+                            ]);
+                            rec.metadata(
+                                &format!("run {}/{}/{}", rk.scene, rk.engine, rk.run),
+                                meta,
+                            )
+                            .with_context(|| format!("writing {}", a.output.display()))?;
+                        }
                         audits.entry(rk).or_default().add(&h, &b, &bytes);
                         ended += u32::from(h.kind == Kind::RunEnd);
                     }

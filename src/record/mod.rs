@@ -112,6 +112,18 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
+    /// Adds a metadata record (e.g. a run's scene, when its start message arrives).
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        meta: BTreeMap<String, String>,
+    ) -> Result<(), RecordError> {
+        Ok(self.writer.write_metadata(&Metadata {
+            name: name.into(),
+            metadata: meta,
+        })?)
+    }
+
     /// Closes the open chunk, so that it survives a crash of this process.
     pub fn flush(&mut self) -> Result<(), RecordError> {
         Ok(self.writer.flush()?)
