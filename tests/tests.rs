@@ -4,5 +4,6 @@ mod cli;
 mod config_files;
 mod md_physics;
 mod recordings;
+mod two_hosts;
 mod util;
 mod wire;
