@@ -395,3 +395,24 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
         "publisher finished when only {at_publisher_exit} of {total} messages were consumed"
     );
 }
+
+#[test]
+fn the_shipped_zenoh_configs_work() {
+    for f in ["router.json5", "router-lan.json5", "client.json5"] {
+        let p = repo(&format!("nodes/zenoh/{f}"));
+        zenoh::Config::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    }
+    // A router from router.json5 with a test port, and a client of it from client.json5.
+    let port = free_port();
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let r = spawn(&["router", "--config", "nodes/zenoh/router.json5", "--listen", &ep]);
+    std::thread::sleep(Duration::from_millis(500));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("c.mcap");
+    let rec = spawn(&["record", "--config", "nodes/zenoh/client.json5", "--connect", &ep, "-o", file.to_str().expect("utf-8"), "--idle", "0.5"]);
+    let md = spawn(&["md", "--config", "nodes/zenoh/client.json5", "--connect", &ep, "--scene", "nodes/demo.toml", "--wait-for", "record"]);
+    assert!(finish(md, Duration::from_secs(60)).status.success());
+    assert!(finish(rec, Duration::from_secs(30)).status.success());
+    audit(&read_all(&file)).verdict().expect("complete");
+    drop(r);
+}
