@@ -151,7 +151,7 @@ pub fn congestion(kind: Kind) -> CongestionControl {
     }
 }
 
-/// Puts `payload` on `key` with the QoS of `kind`.
+/// Puts `payload` on `key` with the QoS of `kind` (status: Drop; all else: Block).
 pub fn put(
     session: &zenoh::Session,
     key: &str,

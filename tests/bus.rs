@@ -405,14 +405,145 @@ fn the_shipped_zenoh_configs_work() {
     // A router from router.json5 with a test port, and a client of it from client.json5.
     let port = free_port();
     let ep = format!("tcp/127.0.0.1:{port}");
-    let r = spawn(&["router", "--config", "nodes/zenoh/router.json5", "--listen", &ep]);
+    let r = spawn(&[
+        "router",
+        "--config",
+        "nodes/zenoh/router.json5",
+        "--listen",
+        &ep,
+    ]);
     std::thread::sleep(Duration::from_millis(500));
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("c.mcap");
-    let rec = spawn(&["record", "--config", "nodes/zenoh/client.json5", "--connect", &ep, "-o", file.to_str().expect("utf-8"), "--idle", "0.5"]);
-    let md = spawn(&["md", "--config", "nodes/zenoh/client.json5", "--connect", &ep, "--scene", "nodes/demo.toml", "--wait-for", "record"]);
+    let rec = spawn(&[
+        "record",
+        "--config",
+        "nodes/zenoh/client.json5",
+        "--connect",
+        &ep,
+        "-o",
+        file.to_str().expect("utf-8"),
+        "--idle",
+        "0.5",
+    ]);
+    let md = spawn(&[
+        "md",
+        "--config",
+        "nodes/zenoh/client.json5",
+        "--connect",
+        &ep,
+        "--scene",
+        "nodes/demo.toml",
+        "--wait-for",
+        "record",
+    ]);
     assert!(finish(md, Duration::from_secs(60)).status.success());
     assert!(finish(rec, Duration::from_secs(30)).status.success());
     audit(&read_all(&file)).verdict().expect("complete");
     drop(r);
+}
+
+/// A client session of the router at `ep`.
+fn client(ep: &str) -> zenoh::Session {
+    use zenoh::Wait;
+    let mut cfg = zenoh::Config::default();
+    cfg.insert_json5("mode", "\"client\"").expect("mode");
+    cfg.insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+        .expect("connect");
+    cfg.insert_json5("scouting/multicast/enabled", "false")
+        .expect("scouting");
+    zenoh::open(cfg).wait().expect("open")
+}
+
+#[test]
+fn a_subscriber_stalled_for_seven_seconds_loses_nothing() {
+    use std::sync::{Arc, Mutex};
+    use zenoh::Wait;
+    // Zenoh's Block gives up after wait_before_close (5 s by default) and then drops
+    // silently; the nodes raise it, so a 7 s stall must cost time, not data.
+    let (_router, ep) = router();
+    let session = client(&ep);
+    let audit = Arc::new(Mutex::new(Audit::default()));
+    let a = audit.clone();
+    let stalled = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let st = stalled.clone();
+    let _sub = session
+        .declare_subscriber("gran/data/demo/**")
+        .callback(move |s| {
+            if !st.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_secs(7));
+            }
+            let bytes = s.payload().to_bytes().into_owned();
+            if let Ok((h, b)) = protocol::decode(&bytes) {
+                a.lock().expect("audit").add(&h, &b, &bytes);
+            }
+        })
+        .wait()
+        .expect("subscribe");
+    let _token = session
+        .liveliness()
+        .declare_token("gran/alive/stall/test")
+        .wait()
+        .expect("token");
+    let md = spawn(&[
+        "md",
+        "--connect",
+        &ep,
+        "--scene",
+        "nodes/demo.toml",
+        "--wait-for",
+        "stall",
+    ]);
+    let out = finish(md, Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let end = Instant::now() + Duration::from_secs(30);
+    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    audit
+        .lock()
+        .expect("audit")
+        .verdict()
+        .expect("nothing lost across a 7 s stall");
+}
+
+#[test]
+fn an_engine_stops_when_the_recorder_it_waits_for_goes_away() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("long.toml");
+    std::fs::write(
+        &scene,
+        "[scene]\nname = \"long\"\nengine = \"md\"\ndensity = 0.05\nbox_mfp = 80.0\n\
+         restitution = 0.9\nwarmup_tau = 1.0\ntau_max = 200.0\nsnapshot_every = 1.0\n\
+         collision_window = 5.0\nruns = 1\nseed = 3\n",
+    )
+    .expect("scene");
+    let file = dir.path().join("gone.mcap");
+    let mut rec = spawn(&[
+        "record",
+        "--connect",
+        &ep,
+        "-o",
+        file.to_str().expect("utf-8"),
+    ]);
+    let md = spawn(&[
+        "md",
+        "--connect",
+        &ep,
+        "--scene",
+        scene.to_str().expect("utf-8"),
+        "--wait-for",
+        "record",
+    ]);
+    std::thread::sleep(Duration::from_millis(1500));
+    rec.0.kill().expect("kill the recorder");
+    let out = finish(md, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("record node went away mid-run"), "{err}");
 }

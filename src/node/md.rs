@@ -134,13 +134,19 @@ pub fn main(a: &MdArgs) -> anyhow::Result<ExitCode> {
     } else {
         Some(a.transport.open(Mode::Client)?)
     };
-    if let Some(s) = &session {
-        super::wait_for_roles(s, &a.wait_for)?;
-    }
+    let watch = match &session {
+        Some(s) => super::wait_for_roles(s, &a.wait_for)?,
+        None => None,
+    };
     let mut code = ExitCode::SUCCESS;
     for (scene, runs) in plan {
         for k in runs {
-            if !run_one(scene, k, a.out.as_deref(), session.as_ref())? {
+            if !run_one(
+                scene,
+                k,
+                a.out.as_deref(),
+                session.as_ref().map(|s| (s, watch.clone())),
+            )? {
                 code = ExitCode::from(EXIT_COLLAPSE);
             }
         }
@@ -156,7 +162,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    session: Option<&zenoh::Session>,
+    bus: Option<(&zenoh::Session, Option<super::Watch>)>,
 ) -> anyhow::Result<bool> {
     let p = scene.md_params(k);
     let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
@@ -168,10 +174,10 @@ fn run_one(
         bar,
         start,
     };
-    let report = match session {
+    let report = match bus {
         None => md.run(&mut c),
-        Some(s) => {
-            let mut stream = publish::stream(s, scene, "md", k)?;
+        Some((s, watch)) => {
+            let mut stream = publish::stream(s, scene, "md", k, watch)?;
             let report = md.run(&mut Both(&mut c, &mut stream));
             let (code, diag) = outcome_code(&report.outcome);
             let sink =

@@ -54,25 +54,67 @@ pub fn runs_of(scene: &Scene, only: Option<u32>) -> anyhow::Result<Vec<u32>> {
     }
 }
 
-/// Waits (at most 30 s) until a liveliness token of every role in `roles` is up.
-pub fn wait_for_roles(session: &zenoh::Session, roles: &[String]) -> anyhow::Result<()> {
+/// Liveliness of the roles a run waits for: how many tokens of each are up now.
+#[derive(Clone)]
+pub struct Watch {
+    up: std::sync::Arc<std::sync::Mutex<std::collections::BTreeMap<String, i64>>>,
+    _subs: std::sync::Arc<Vec<zenoh::pubsub::Subscriber<()>>>,
+}
+
+impl Watch {
+    /// The first watched role with no token left, if any.
+    pub fn gone(&self) -> Option<String> {
+        let up = self.up.lock().ok()?;
+        up.iter().find(|(_, n)| **n <= 0).map(|(r, _)| r.clone())
+    }
+}
+
+/// Waits (at most 30 s) until a liveliness token of every role in `roles` is up, and
+/// keeps watching them; `None` when no role is asked for.
+pub fn wait_for_roles(session: &zenoh::Session, roles: &[String]) -> anyhow::Result<Option<Watch>> {
+    use std::sync::{Arc, Mutex};
     use zenoh::Wait;
+    if roles.is_empty() {
+        return Ok(None);
+    }
+    let up = Arc::new(Mutex::new(std::collections::BTreeMap::new()));
+    let mut subs = Vec::new();
     for role in roles {
         let id = crate::protocol::keys::Id::new("role", role)?;
         let key = format!("gran/alive/{id}/*");
-        let up = crate::transport::wait_until(std::time::Duration::from_secs(30), || {
-            session
-                .liveliness()
-                .get(&key)
-                .timeout(std::time::Duration::from_millis(500))
-                .wait()
-                .is_ok_and(|r| r.into_iter().any(|x| x.result().is_ok()))
-        });
-        if !up {
-            anyhow::bail!("--wait-for {role}: no {role} node came up within 30 s");
-        }
+        up.lock()
+            .map_err(|_| anyhow::anyhow!("poisoned"))?
+            .insert(role.clone(), 0i64);
+        let (u, r) = (up.clone(), role.clone());
+        let sub = session
+            .liveliness()
+            .declare_subscriber(&key)
+            .history(true)
+            .callback(move |s| {
+                if let Ok(mut m) = u.lock() {
+                    let d = if s.kind() == zenoh::sample::SampleKind::Put {
+                        1
+                    } else {
+                        -1
+                    };
+                    *m.entry(r.clone()).or_insert(0) += d;
+                }
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("watching {key}: {e}"))?;
+        subs.push(sub);
     }
-    Ok(())
+    let watch = Watch {
+        up,
+        _subs: Arc::new(subs),
+    };
+    if !crate::transport::wait_until(std::time::Duration::from_secs(30), || {
+        watch.gone().is_none()
+    }) {
+        let role = watch.gone().unwrap_or_default();
+        anyhow::bail!("--wait-for {role}: no {role} node came up within 30 s");
+    }
+    Ok(Some(watch))
 }
 
 /// Opens a recording, refusing files that are not MCAP with a one-line error.

@@ -18,12 +18,20 @@ pub struct BusSink {
     run: RunKey,
     _meta: zenoh::query::Queryable<()>,
     _token: zenoh::liveliness::LivelinessToken,
+    watch: Option<super::Watch>,
     /// First publishing error, if any (the run stops on it).
     pub error: Option<anyhow::Error>,
 }
 
 impl Sink for BusSink {
     fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control {
+        if let Some(gone) = self.watch.as_ref().and_then(super::Watch::gone) {
+            self.error.get_or_insert(anyhow::anyhow!(
+                "the {gone} node went away mid-run (--wait-for {gone}); stopping rather than \
+                 publishing into the void"
+            ));
+            return Control::Stop;
+        }
         match transport::put(&self.session, &self.run.data(kind), kind, message) {
             Ok(()) => Control::Continue,
             Err(e) => {
@@ -66,6 +74,7 @@ pub fn stream(
     scene: &Scene,
     engine: &str,
     k: u32,
+    watch: Option<super::Watch>,
 ) -> anyhow::Result<RunStream<BusSink>> {
     let run = RunKey {
         scene: Id::new("scene", &scene.name)?,
@@ -107,6 +116,7 @@ pub fn stream(
         run,
         _meta: meta,
         _token: token,
+        watch,
         error: None,
     };
     RunStream::new(sink, &start, producer).context("encoding the run start")

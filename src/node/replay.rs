@@ -1,7 +1,6 @@
 //! `gran-node replay`: a recording back onto the bus, message by message.
 
 use super::signal::Stop;
-use crate::protocol::keys::RunKey;
 use crate::protocol::{self, Kind};
 use crate::record;
 use crate::transport::{self, Mode, TransportArgs};
@@ -55,8 +54,8 @@ pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
                 std::thread::sleep(wait);
             }
         }
-        let kind = RunKey::parse_data(&m.key).map_or(Kind::Snapshot, |(_, k)| k);
-        transport::put(&session, &m.key, kind, m.data)?;
+        // A replay is a faithful copy: every message, status included, with Block.
+        transport::put(&session, &m.key, Kind::Snapshot, m.data)?;
         sent += 1;
     }
     session.close().wait().ok();

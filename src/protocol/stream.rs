@@ -43,6 +43,7 @@ pub struct RunStream<S: Sink> {
     last: Option<(i64, f64, u64)>,
     failed: Option<ProtocolError>,
     stop: bool,
+    started: std::time::Instant,
 }
 
 impl<S: Sink> RunStream<S> {
@@ -63,6 +64,7 @@ impl<S: Sink> RunStream<S> {
             last: None,
             failed: None,
             stop: false,
+            started: std::time::Instant::now(),
         };
         s.data(0.0, Body::RunStart(start.clone()))?;
         Ok(s)
@@ -202,7 +204,17 @@ impl<S: Sink> Observer for RunStream<S> {
             if let Some((k, t, _)) = self.last {
                 self.flush_batch(k, t)?;
             }
-            self.send_snapshot(s)
+            self.send_snapshot(s)?;
+            let elapsed = self.started.elapsed().as_secs_f64();
+            let rate = s.collisions as f64 / elapsed.max(1e-9);
+            self.status(
+                s.tau,
+                super::Status {
+                    collisions: s.collisions,
+                    rate,
+                    elapsed,
+                },
+            )
         })();
         self.last = Some((s.index, s.time, s.collisions));
         if let Err(e) = result {
