@@ -95,10 +95,11 @@ fn a_run_streams_completely_and_decodes_to_the_engines_data() {
     }
     // A lost message is found, and named.
     let mut partial = Audit::default();
-    for (k, m) in messages.0.iter().enumerate().filter(|(k, _)| *k != 5) {
+    for m in &messages.0 {
         let (h, b) = protocol::decode(m).expect("decodes");
-        partial.add(&h, &b, m);
-        let _ = k;
+        if h.kind == Kind::Status || h.seq != 5 {
+            partial.add(&h, &b, m);
+        }
     }
     let err = partial.verdict().expect_err("gap");
     assert!(err.contains("1 messages missing (first seq 5)"), "{err}");
