@@ -31,6 +31,10 @@ pub struct BenchArgs {
     /// Override the neighbour-cell side (sigma).
     #[arg(long, value_name = "SIGMA")]
     cell_size: Option<f64>,
+    /// Instead: the bus benchmark (engine alone vs with router and recorder, recorder
+    /// and replay throughput) on run 0 of the first scene.
+    #[arg(long)]
+    bus: bool,
     /// Append the result rows to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
@@ -70,6 +74,10 @@ impl BenchRow {
 
 /// Runs `gran-node bench`.
 pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    if a.bus {
+        super::bench_bus::run(&a.scenes[0])?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut rows = Vec::new();
     for path in &a.scenes {
         for mut scene in load(path, EngineKind::Md)? {

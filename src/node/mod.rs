@@ -3,6 +3,7 @@
 //! Owns: everything between the command line and the engines (files, terminals).
 
 pub mod bench;
+mod bench_bus;
 pub mod files;
 pub mod md;
 mod progress;
