@@ -182,9 +182,8 @@ fn run_one(
             let (code, diag) = outcome_code(&report.outcome);
             let sink =
                 stream.finish(code, report.events.collisions, report.tc_fraction(), &diag)?;
-            if let Some(e) = sink.error {
-                return Err(e.context(format!("{} run {k}", scene.name)));
-            }
+            sink.close()
+                .with_context(|| format!("{} run {k}", scene.name))?;
             report
         }
     };

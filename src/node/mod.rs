@@ -8,6 +8,7 @@ pub mod files;
 pub mod md;
 mod progress;
 mod publish;
+mod queue;
 pub mod record;
 pub mod replay;
 pub mod router;

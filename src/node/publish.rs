@@ -3,6 +3,7 @@
 //!
 //! Owns: [`BusSink`], the [`Sink`] an engine's [`RunStream`] writes to.
 
+use super::queue::ByteQueue;
 use crate::config::Scene;
 use crate::engine::Control;
 use crate::protocol::keys::{self, Id, RunKey};
@@ -10,11 +11,20 @@ use crate::protocol::stream::{RunStream, Sink};
 use crate::protocol::{Kind, RunStart};
 use crate::transport;
 use anyhow::Context;
+use std::sync::{Arc, Mutex};
 use zenoh::Wait;
 
-/// Publishes a run's messages; keeps its queryable and token alive while it lives.
+/// Bytes of encoded messages that may wait for the publishing thread.
+const QUEUE_BYTES: usize = 64 << 20;
+
+type Outgoing = (String, Kind, Vec<u8>);
+
+/// Publishes a run's messages from its own thread (the engine only waits when more
+/// than [`QUEUE_BYTES`] are queued); keeps the run's queryable and token alive.
 pub struct BusSink {
-    session: zenoh::Session,
+    queue: Arc<ByteQueue<Outgoing>>,
+    worker: Option<std::thread::JoinHandle<()>>,
+    failed: Arc<Mutex<Option<anyhow::Error>>>,
     run: RunKey,
     _meta: zenoh::query::Queryable<()>,
     _token: zenoh::liveliness::LivelinessToken,
@@ -32,14 +42,46 @@ impl Sink for BusSink {
             ));
             return Control::Stop;
         }
-        match transport::put(&self.session, &self.run.data(kind), kind, message) {
-            Ok(()) => Control::Continue,
-            Err(e) => {
-                self.error.get_or_insert(e);
-                Control::Stop
+        if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
+            self.error.get_or_insert(e);
+            return Control::Stop;
+        }
+        let len = message.len();
+        self.queue.push((self.run.data(kind), kind, message), len);
+        Control::Continue
+    }
+}
+
+impl BusSink {
+    /// Publishes what is still queued, stops the thread, and returns the first error.
+    pub fn close(mut self) -> anyhow::Result<()> {
+        self.queue.close();
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+        if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
+            self.error.get_or_insert(e);
+        }
+        self.error.map_or(Ok(()), Err)
+    }
+}
+
+/// The publishing thread: puts queued messages until the queue closes or a put fails.
+fn publisher(
+    session: zenoh::Session,
+    queue: Arc<ByteQueue<Outgoing>>,
+    failed: Arc<Mutex<Option<anyhow::Error>>>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        while let Some((key, kind, bytes)) = queue.pop() {
+            if let Err(e) = transport::put(&session, &key, kind, bytes) {
+                if let Ok(mut f) = failed.lock() {
+                    f.get_or_insert(e);
+                }
+                // Keep draining so that the engine never blocks on a dead queue.
             }
         }
-    }
+    })
 }
 
 /// The metadata of run `k` of `scene` as the first message carries it.
@@ -111,8 +153,13 @@ pub fn stream(
         .wait()
         .map_err(|e| anyhow::anyhow!("declaring {token_key}: {e}"))?;
     let producer = crate::config::splitmix64(u64::from(std::process::id()) ^ u64::from(k) << 32);
+    let queue = Arc::new(ByteQueue::new(QUEUE_BYTES));
+    let failed = Arc::new(Mutex::new(None));
+    let worker = Some(publisher(session.clone(), queue.clone(), failed.clone()));
     let sink = BusSink {
-        session: session.clone(),
+        queue,
+        worker,
+        failed,
         run,
         _meta: meta,
         _token: token,
