@@ -70,6 +70,7 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let mut audits: BTreeMap<RunKey, Audit> = BTreeMap::new();
     let (mut ended, mut last_msg, mut last_flush) = (0u32, None::<Instant>, Instant::now());
     let mut rejected = 0u64;
+    let mut scalars = crate::record::scalars::Scalars::default();
     while !stop.requested() {
         if let Some(sample) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
             let key = sample.key_expr().as_str().to_string();
@@ -91,6 +92,16 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
                                 meta,
                             )
                             .with_context(|| format!("writing {}", a.output.display()))?;
+                        }
+                        if let protocol::Body::Snapshot(snap) = &b {
+                            if let Some(json) = scalars.add(&rk, &h, snap) {
+                                rec.write_json(
+                                    &crate::record::scalars::topic(&rk),
+                                    &json,
+                                    now_ns(),
+                                )
+                                .with_context(|| format!("writing {}", a.output.display()))?;
+                            }
                         }
                         audits.entry(rk).or_default().add(&h, &b, &bytes);
                         ended += u32::from(h.kind == Kind::RunEnd);

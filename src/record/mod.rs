@@ -8,6 +8,7 @@
 //! Must not touch: transport; the nodes feed it.
 
 pub mod recover;
+pub mod scalars;
 
 use crate::protocol::PROTOCOL_VERSION;
 use mcap::records::{MessageHeader, Metadata};
@@ -43,6 +44,7 @@ pub enum RecordError {
 pub struct Recorder<W: Write + Seek> {
     writer: Writer<W>,
     schema: u16,
+    json_schema: Option<u16>,
     channels: HashMap<String, u16>,
     sequence: HashMap<u16, u32>,
     /// Messages written.
@@ -72,6 +74,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(Self {
             writer,
             schema,
+            json_schema: None,
             channels: HashMap::new(),
             sequence: HashMap::new(),
             messages: 0,
@@ -112,6 +115,48 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
+    /// Appends a JSON companion message (see [`scalars`]) on `topic`.
+    pub fn write_json(
+        &mut self,
+        topic: &str,
+        json: &str,
+        log_time: u64,
+    ) -> Result<(), RecordError> {
+        let channel = match self.channels.get(topic) {
+            Some(&c) => c,
+            None => {
+                let schema = match self.json_schema {
+                    Some(s) => s,
+                    None => {
+                        let s = self.writer.add_schema(
+                            "gran-node.scalars",
+                            "jsonschema",
+                            SCALARS_SCHEMA.as_bytes(),
+                        )?;
+                        self.json_schema = Some(s);
+                        s
+                    }
+                };
+                let c = self
+                    .writer
+                    .add_channel(schema, topic, scalars::JSON, &BTreeMap::new())?;
+                self.channels.insert(topic.to_string(), c);
+                c
+            }
+        };
+        let seq = self.sequence.entry(channel).or_insert(0);
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time,
+            publish_time: log_time,
+        };
+        *seq = seq.wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, json.as_bytes())?;
+        Ok(())
+    }
+
     /// Adds a metadata record (e.g. a run's scene, when its start message arrives).
     pub fn metadata(
         &mut self,
@@ -135,6 +180,9 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(self.writer.into_inner())
     }
 }
+
+/// JSON schema of the scalar channels.
+const SCALARS_SCHEMA: &str = r#"{"type":"object","properties":{"tau":{"type":"number"},"time":{"type":"number"},"collisions":{"type":"integer"},"temperature":{"type":"number"},"a2":{"type":"number"},"elastic":{"type":"boolean"}}}"#;
 
 /// One recorded message.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,22 +212,30 @@ pub fn check_magic<R: Read>(mut r: R) -> Result<(), RecordError> {
     Ok(())
 }
 
-/// Reads the messages of a recording in file order. Stops with an error at the first
-/// damaged record (a truncated file yields every complete chunk, then the error).
+/// Reads the wire messages of a recording in file order (JSON companion channels are
+/// skipped). Stops with an error at the first damaged record (a truncated file yields
+/// every complete chunk, then the error).
 pub fn read<R: Read>(r: R) -> impl Iterator<Item = Result<Recorded, RecordError>> {
-    let mut checked = false;
-    mcap::io::MessageReader::new(r).map(move |m| {
-        let m = m?;
-        if !checked {
-            check_channel(&m.channel)?;
-            checked = true;
+    let mut checked = std::collections::HashSet::new();
+    mcap::io::MessageReader::new(r).filter_map(move |m| {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => return Some(Err(e.into())),
+        };
+        if m.channel.message_encoding == scalars::JSON {
+            return None;
         }
-        Ok(Recorded {
+        if checked.insert(m.channel.id) {
+            if let Err(e) = check_channel(&m.channel) {
+                return Some(Err(e));
+            }
+        }
+        Some(Ok(Recorded {
             key: m.channel.topic.clone(),
             data: m.data.into_owned(),
             log_time: m.log_time,
             publish_time: m.publish_time,
-        })
+        }))
     })
 }
 

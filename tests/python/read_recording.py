@@ -28,6 +28,8 @@ def main(path):
     out = {}
     with open(path, "rb") as f:
         for schema, channel, message in make_reader(f).iter_messages():
+            if channel.message_encoding != "x-gran-bincode":
+                continue  # the JSON scalar channels
             data = message.data
             magic, version, kind, run, _, seq, tau, _ = HEADER.unpack_from(data, 0)
             assert magic == b"GRAN" and version == 1, (magic, version)
