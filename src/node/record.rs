@@ -53,8 +53,11 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let mut rec = Recorder::new(BufWriter::new(file), &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
     let session = a.transport.open(Mode::Client)?;
+    // At most 32 messages of at most 8 MiB wait here; a full queue back-pressures the
+    // publishers (lossless) instead of growing.
     let sub = session
         .declare_subscriber(&a.key)
+        .with(zenoh::handlers::FifoChannel::new(32))
         .wait()
         .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", a.key))?;
     let me = Id::new("id", &format!("record-{}", std::process::id()))?;
