@@ -1,8 +1,10 @@
 //! Integration tests: one binary, one module per area.
 mod bus;
+mod bus_faults;
 mod cli;
 mod config_files;
 mod md_physics;
+mod procs;
 mod recordings;
 mod two_hosts;
 mod util;

@@ -44,7 +44,7 @@ pub enum RecordError {
 pub struct Recorder<W: Write + Seek> {
     writer: Writer<W>,
     schema: u16,
-    json_schema: Option<u16>,
+    json_schema: u16,
     channels: HashMap<String, u16>,
     sequence: HashMap<u16, u32>,
     /// Messages written.
@@ -64,6 +64,8 @@ impl<W: Write + Seek> Recorder<W> {
             .create(w)?;
         let about = "gran-node wire messages: 44-byte header then body; see README, Wire format";
         let schema = writer.add_schema(SCHEMA_NAME, ENCODING, about.as_bytes())?;
+        let json_schema =
+            writer.add_schema("gran-node.scalars", "jsonschema", SCALARS_SCHEMA.as_bytes())?;
         let mut metadata = meta.clone();
         metadata.insert("wire_format".into(), PROTOCOL_VERSION.to_string());
         metadata.insert("software".into(), env!("CARGO_PKG_VERSION").into());
@@ -74,7 +76,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(Self {
             writer,
             schema,
-            json_schema: None,
+            json_schema,
             channels: HashMap::new(),
             sequence: HashMap::new(),
             messages: 0,
@@ -91,25 +93,7 @@ impl<W: Write + Seek> Recorder<W> {
         log_time: u64,
         publish_time: u64,
     ) -> Result<(), RecordError> {
-        let channel = match self.channels.get(key) {
-            Some(&c) => c,
-            None => {
-                let c = self
-                    .writer
-                    .add_channel(self.schema, key, ENCODING, &BTreeMap::new())?;
-                self.channels.insert(key.to_string(), c);
-                c
-            }
-        };
-        let seq = self.sequence.entry(channel).or_insert(0);
-        let header = MessageHeader {
-            channel_id: channel,
-            sequence: *seq,
-            log_time,
-            publish_time,
-        };
-        *seq = seq.wrapping_add(1);
-        self.writer.write_to_known_channel(&header, payload)?;
+        self.put(key, false, payload, log_time, publish_time)?;
         self.messages += 1;
         self.bytes += payload.len() as u64;
         Ok(())
@@ -122,24 +106,28 @@ impl<W: Write + Seek> Recorder<W> {
         json: &str,
         log_time: u64,
     ) -> Result<(), RecordError> {
+        self.put(topic, true, json.as_bytes(), log_time, log_time)
+    }
+
+    /// Writes on the channel of `topic`, creating it (wire or JSON) on first use.
+    fn put(
+        &mut self,
+        topic: &str,
+        json: bool,
+        data: &[u8],
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<(), RecordError> {
         let channel = match self.channels.get(topic) {
             Some(&c) => c,
             None => {
-                let schema = match self.json_schema {
-                    Some(s) => s,
-                    None => {
-                        let s = self.writer.add_schema(
-                            "gran-node.scalars",
-                            "jsonschema",
-                            SCALARS_SCHEMA.as_bytes(),
-                        )?;
-                        self.json_schema = Some(s);
-                        s
-                    }
+                let (schema, encoding) = match json {
+                    false => (self.schema, ENCODING),
+                    true => (self.json_schema, scalars::JSON),
                 };
                 let c = self
                     .writer
-                    .add_channel(schema, topic, scalars::JSON, &BTreeMap::new())?;
+                    .add_channel(schema, topic, encoding, &BTreeMap::new())?;
                 self.channels.insert(topic.to_string(), c);
                 c
             }
@@ -149,12 +137,10 @@ impl<W: Write + Seek> Recorder<W> {
             channel_id: channel,
             sequence: *seq,
             log_time,
-            publish_time: log_time,
+            publish_time,
         };
         *seq = seq.wrapping_add(1);
-        self.writer
-            .write_to_known_channel(&header, json.as_bytes())?;
-        Ok(())
+        Ok(self.writer.write_to_known_channel(&header, data)?)
     }
 
     /// Adds a metadata record (e.g. a run's scene, when its start message arrives).

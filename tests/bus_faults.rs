@@ -1,0 +1,228 @@
+//! The bus under faults and bad input, with real processes: killed recorder, garbage
+//! messages, damaged files, a slow or stalled subscriber, a vanished recorder.
+
+use crate::procs::{bin, client, engine, finish, read_all, recorder, router, scene_file};
+use gran_node::protocol;
+use gran_node::protocol::keys::RunKey;
+use gran_node::protocol::stream::Audit;
+use std::time::{Duration, Instant};
+
+#[test]
+fn a_killed_recorder_leaves_a_recoverable_file() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let broken = dir.path().join("broken.mcap");
+    let mut rec = recorder(&ep, broken.to_str().expect("utf-8"), &[]);
+    let md = engine(&ep, "nodes/small-hcs.toml", "record");
+    std::thread::sleep(Duration::from_secs(4));
+    rec.0.kill().expect("SIGKILL the recorder");
+    let _ = rec.0.wait();
+    drop(md);
+    let ok = dir.path().join("ok.mcap");
+    let out = bin()
+        .args([
+            "recover",
+            broken.to_str().expect("utf-8"),
+            "-o",
+            ok.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("recover");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let saved = read_all(&ok);
+    assert!(!saved.is_empty(), "nothing recovered");
+    // Every recovered data message decodes; runs that were cut are reported incomplete.
+    for m in &saved {
+        if RunKey::parse_data(&m.key).is_some() {
+            protocol::decode(&m.data).expect("recovered messages decode");
+        }
+    }
+    let info = bin()
+        .args(["info", ok.to_str().expect("utf-8")])
+        .output()
+        .expect("info");
+    assert!(info.status.success());
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(text.contains("run small-hcs/md/0"), "{text}");
+    assert!(!text.contains("damaged"), "{text}");
+}
+
+#[test]
+fn garbage_on_a_data_key_is_counted_and_reported() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("g.mcap");
+    let rec = recorder(&ep, out.to_str().expect("utf-8"), &["--idle", "1.5"]);
+    std::thread::sleep(Duration::from_millis(800));
+    use zenoh::Wait;
+    let s = client(&ep);
+    s.put("gran/data/x/md/0/snapshot", vec![1u8, 2, 3, 4, 5])
+        .wait()
+        .expect("put");
+    s.put("gran/data/x/md/0/snapshot", b"GRAN\x09\x00".repeat(10))
+        .wait()
+        .expect("put");
+    let o = finish(rec, Duration::from_secs(20));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "garbage must fail the recording's verdict"
+    );
+    assert!(err.contains("2 messages rejected"), "{err}");
+    assert!(err.contains("v9"), "the version mismatch is named: {err}");
+}
+
+#[test]
+fn bad_recordings_give_one_line_errors() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"this is not an mcap file").expect("write");
+    let o = bin()
+        .args(["info", junk.to_str().expect("utf-8")])
+        .output()
+        .expect("info");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("junk.mcap") && err.contains("not an MCAP file"),
+        "{err}"
+    );
+    let o = bin()
+        .args([
+            "md",
+            "--scene",
+            "nodes/small-elastic.toml",
+            "--connect",
+            "tcp/127.0.0.1:1",
+        ])
+        .output()
+        .expect("md");
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("tcp/127.0.0.1:1") && err.contains("gran-node router"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::{Arc, Mutex};
+    use zenoh::Wait;
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    // About 85 messages of 0.3 to 0.5 MB: far more than the transport buffers hold.
+    let scene = scene_file(dir.path(), "heavy", 20.0, 0.5);
+    let session = client(&ep);
+    let received = Arc::new(AtomicU64::new(0));
+    let audit = Arc::new(Mutex::new(Audit::default()));
+    let (r, a) = (received.clone(), audit.clone());
+    let _sub = session
+        .declare_subscriber("gran/data/heavy/**")
+        .callback(move |s| {
+            std::thread::sleep(Duration::from_millis(50));
+            let bytes = s.payload().to_bytes().into_owned();
+            if let Ok((h, b)) = protocol::decode(&bytes) {
+                a.lock().expect("audit").add(&h, &b, &bytes);
+            }
+            r.fetch_add(1, Ordering::SeqCst);
+        })
+        .wait()
+        .expect("subscribe");
+    let _token = session
+        .liveliness()
+        .declare_token("gran/alive/slow/test")
+        .wait()
+        .expect("token");
+    let md = engine(&ep, scene.to_str().expect("utf-8"), "slow");
+    assert!(finish(md, Duration::from_secs(120)).status.success());
+    let at_publisher_exit = received.load(Ordering::SeqCst);
+    let end = Instant::now() + Duration::from_secs(60);
+    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    audit
+        .lock()
+        .expect("audit")
+        .verdict()
+        .expect("every message arrived");
+    let total = received.load(Ordering::SeqCst);
+    eprintln!("slow subscriber: {at_publisher_exit} of {total} consumed when the publisher exited");
+    // Without back-pressure the engine (0.5 s of work) would finish while the subscriber
+    // (50 ms a message) had seen about 10; with it, it cannot run ahead by more than
+    // what the transport buffers hold.
+    assert!(
+        at_publisher_exit * 2 >= total,
+        "publisher finished when only {at_publisher_exit} of {total} messages were consumed"
+    );
+}
+
+#[test]
+fn a_subscriber_stalled_for_seven_seconds_loses_nothing() {
+    use std::sync::{Arc, Mutex};
+    use zenoh::Wait;
+    // Zenoh's Block gives up after wait_before_close (5 s by default) and then drops
+    // silently; the nodes raise it, so a 7 s stall must cost time, not data.
+    let (_router, ep) = router();
+    let session = client(&ep);
+    let audit = Arc::new(Mutex::new(Audit::default()));
+    let a = audit.clone();
+    let stalled = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let st = stalled.clone();
+    let _sub = session
+        .declare_subscriber("gran/data/demo/**")
+        .callback(move |s| {
+            if !st.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_secs(7));
+            }
+            let bytes = s.payload().to_bytes().into_owned();
+            if let Ok((h, b)) = protocol::decode(&bytes) {
+                a.lock().expect("audit").add(&h, &b, &bytes);
+            }
+        })
+        .wait()
+        .expect("subscribe");
+    let _token = session
+        .liveliness()
+        .declare_token("gran/alive/stall/test")
+        .wait()
+        .expect("token");
+    let md = engine(&ep, "nodes/demo.toml", "stall");
+    let out = finish(md, Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let end = Instant::now() + Duration::from_secs(30);
+    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    audit
+        .lock()
+        .expect("audit")
+        .verdict()
+        .expect("nothing lost across a 7 s stall");
+}
+
+#[test]
+fn an_engine_stops_when_the_recorder_it_waits_for_goes_away() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = scene_file(dir.path(), "long", 200.0, 1.0);
+    let file = dir.path().join("gone.mcap");
+    let mut rec = recorder(&ep, file.to_str().expect("utf-8"), &[]);
+    let md = engine(&ep, scene.to_str().expect("utf-8"), "record");
+    std::thread::sleep(Duration::from_millis(1500));
+    rec.0.kill().expect("kill the recorder");
+    let out = finish(md, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("record node went away mid-run"), "{err}");
+}

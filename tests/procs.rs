@@ -1,0 +1,130 @@
+//! Test harness for the bus: child processes of the binary, a router per test on a free
+//! loopback port, client sessions, reading recordings back, scene files on the fly.
+
+use crate::util::repo;
+use gran_node::protocol::keys::RunKey;
+use gran_node::protocol::stream::Audit;
+use gran_node::{protocol, record};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A child process killed when dropped.
+pub struct Proc(pub Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_gran-node"));
+    c.current_dir(repo(""));
+    c
+}
+
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .expect("bind")
+        .local_addr()
+        .expect("addr")
+        .port()
+}
+
+/// A router on a fresh loopback port; returns it and its endpoint.
+pub fn router() -> (Proc, String) {
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let child = bin()
+        .args(["router", "--listen", &ep])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("router");
+    std::thread::sleep(Duration::from_millis(500));
+    (Proc(child), ep)
+}
+
+pub fn spawn(args: &[&str]) -> Proc {
+    Proc(
+        bin()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn"),
+    )
+}
+
+/// Waits for a child to exit (at most `limit`), then returns its output.
+pub fn finish(mut p: Proc, limit: Duration) -> Output {
+    let end = Instant::now() + limit;
+    while p.0.try_wait().expect("wait").is_none() {
+        assert!(
+            Instant::now() < end,
+            "process did not exit within {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let child = std::mem::replace(&mut p.0, bin().arg("--version").spawn().expect("dummy"));
+    child.wait_with_output().expect("output")
+}
+
+pub fn read_all(path: &std::path::Path) -> Vec<record::Recorded> {
+    let f = std::fs::File::open(path).expect("recording");
+    record::read(std::io::BufReader::new(f))
+        .collect::<Result<_, _>>()
+        .expect("readable")
+}
+
+pub fn audit(msgs: &[record::Recorded]) -> Audit {
+    let mut a = Audit::default();
+    for m in msgs {
+        if RunKey::parse_data(&m.key).is_some() {
+            let (h, b) = protocol::decode(&m.data).expect("decodes");
+            a.add(&h, &b, &m.data);
+        }
+    }
+    a
+}
+
+/// A client session of the router at `ep`.
+pub fn client(ep: &str) -> zenoh::Session {
+    use zenoh::Wait;
+    let mut cfg = zenoh::Config::default();
+    cfg.insert_json5("mode", "\"client\"").expect("mode");
+    cfg.insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+        .expect("connect");
+    cfg.insert_json5("scouting/multicast/enabled", "false")
+        .expect("scouting");
+    zenoh::open(cfg).wait().expect("open")
+}
+
+/// A one-run MD scene file `name` in `dir`: n = 0.05, L = 80 lambda_H (N = 16000).
+pub fn scene_file(
+    dir: &std::path::Path,
+    name: &str,
+    tau_max: f64,
+    every: f64,
+) -> std::path::PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "[scene]\nname = \"{name}\"\nengine = \"md\"\ndensity = 0.05\nbox_mfp = 80.0\n\
+         restitution = 0.9\nwarmup_tau = 1.0\ntau_max = {tau_max:.1}\nsnapshot_every = {every}\n\
+         collision_window = 5.0\nruns = 1\nseed = 3\n"
+    );
+    std::fs::write(&p, text).expect("scene file");
+    p
+}
+
+/// `gran-node record --connect EP -o FILE EXTRA...`.
+pub fn recorder(ep: &str, file: &str, extra: &[&str]) -> Proc {
+    let mut args = vec!["record", "--connect", ep, "-o", file];
+    args.extend_from_slice(extra);
+    spawn(&args)
+}
+
+/// `gran-node md --connect EP --scene SCENE --wait-for ROLE`.
+pub fn engine(ep: &str, scene: &str, role: &str) -> Proc {
+    spawn(&["md", "--connect", ep, "--scene", scene, "--wait-for", role])
+}
