@@ -18,6 +18,7 @@
 //! - [`cli`] is the clap front end; [`node`] wires config, engines and outputs.
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod cli;
 pub mod config;
 pub mod engine;

@@ -1,4 +1,5 @@
 //! Integration tests: one binary, one module per area.
+mod analysis;
 mod bus;
 mod bus_faults;
 mod cli;

@@ -1,0 +1,212 @@
+//! Collisional averages of one Delta tau interval, from collision records.
+//!
+//! Owns: the estimators of the paper's section on collision statistics (theory.md §3, §5):
+//! - g(sigma+) by Eq. (g): `(1/(N n pi sigma dt)) sum_k (1 + alpha_k)/alpha_k / w_k`, w the
+//!   pre-collisional normal relative speed, dt the real time of the interval, alpha_k the
+//!   restitution actually applied (so TC-elastic records count as elastic);
+//! - the impact parameter |b| = (sigma/2)|sin chi|, chi between g and sigma_hat: uniform on
+//!   [0, sigma/2] under molecular chaos;
+//! - Gamma = <c_i . c_j / |c_i - c_j|>, c = v / v0;
+//! - the angle phi in [0, pi] between v_i and v_j, its histogram and mean.
+//!
+//! Subsampled records (probability p) carry weight 1/p; sums are reweighted, never
+//! treated as complete.
+
+use crate::protocol::blob::WireRecord;
+use std::f64::consts::PI;
+
+/// Bins of the P(phi) histogram over [0, pi].
+pub const PHI_BINS: usize = 36;
+/// Bins of the P(|b|) histogram over [0, 1/2].
+pub const B_BINS: usize = 20;
+
+/// Running sums of one interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntervalSums {
+    /// Records seen.
+    pub records: u64,
+    /// Sum of weights (estimated collisions).
+    pub weight: f64,
+    inv_w: f64,
+    gamma: f64,
+    phi: f64,
+    phi_hist: [f64; PHI_BINS],
+    b_hist: [f64; B_BINS],
+}
+
+impl Default for IntervalSums {
+    fn default() -> Self {
+        Self {
+            records: 0,
+            weight: 0.0,
+            inv_w: 0.0,
+            gamma: 0.0,
+            phi: 0.0,
+            phi_hist: [0.0; PHI_BINS],
+            b_hist: [0.0; B_BINS],
+        }
+    }
+}
+
+/// The averages of one interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntervalStats {
+    /// g(sigma+) by Eq. (g).
+    pub g_contact: f64,
+    /// <phi> / pi.
+    pub phi_mean_over_pi: f64,
+    /// Gamma.
+    pub gamma: f64,
+    /// P(phi) per radian, bin centres at (k + 1/2) pi / PHI_BINS.
+    pub p_phi: Vec<f64>,
+    /// P(|b|) per unit |b| (sigma = 1); uniform is 2.
+    pub p_b: Vec<f64>,
+    /// Chi-square of the |b| histogram against uniform (B_BINS - 1 degrees of freedom).
+    pub b_chi2: f64,
+}
+
+impl IntervalSums {
+    /// Adds one record kept with probability `p`.
+    pub fn add(&mut self, r: &WireRecord, p: f64) {
+        let wt = 1.0 / p;
+        let (ci, cj) = (
+            [f64::from(r.ci[0]), f64::from(r.ci[1])],
+            [f64::from(r.cj[0]), f64::from(r.cj[1])],
+        );
+        let s = r.sigma_hat();
+        let g = [ci[0] - cj[0], ci[1] - cj[1]];
+        let gn = (g[0] * s.x + g[1] * s.y).abs();
+        let g_len = g[0].hypot(g[1]);
+        let alpha = f64::from(r.restitution);
+        let w = gn * f64::from(r.v0);
+        self.records += 1;
+        self.weight += wt;
+        if w > 0.0 {
+            self.inv_w += wt * (1.0 + alpha) / alpha / w;
+        }
+        let dot = ci[0] * cj[0] + ci[1] * cj[1];
+        if g_len > 0.0 {
+            self.gamma += wt * dot / g_len;
+            let b = 0.5 * (g[0] * s.y - g[1] * s.x).abs() / g_len;
+            self.b_hist[((b * 2.0 * B_BINS as f64) as usize).min(B_BINS - 1)] += wt;
+        }
+        let norms = ci[0].hypot(ci[1]) * cj[0].hypot(cj[1]);
+        if norms > 0.0 {
+            let phi = (dot / norms).clamp(-1.0, 1.0).acos();
+            self.phi += wt * phi;
+            self.phi_hist[((phi / PI * PHI_BINS as f64) as usize).min(PHI_BINS - 1)] += wt;
+        }
+    }
+
+    /// The interval's averages, for `n` particles at density `density` over real time `dt`.
+    pub fn finish(&self, n: f64, density: f64, dt: f64) -> IntervalStats {
+        let wsum = self.weight.max(f64::MIN_POSITIVE);
+        let phi_w = PI / PHI_BINS as f64;
+        let b_w = 0.5 / B_BINS as f64;
+        let expect = wsum / B_BINS as f64;
+        IntervalStats {
+            g_contact: self.inv_w / (n * density * PI * dt),
+            phi_mean_over_pi: self.phi / wsum / PI,
+            gamma: self.gamma / wsum,
+            p_phi: self.phi_hist.iter().map(|h| h / wsum / phi_w).collect(),
+            p_b: self.b_hist.iter().map(|h| h / wsum / b_w).collect(),
+            b_chi2: self
+                .b_hist
+                .iter()
+                .map(|h| (h - expect).powi(2) / expect)
+                .sum(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
+
+    /// K collisions of an elastic gas at T = 1 drawn from the collision kernel
+    /// (pair rate proportional to |g|, sin chi uniform), and the real time they take
+    /// for N disks at density n with contact value g0: dt = K / (N nu / 2),
+    /// nu = 2 n sigma g0 sqrt(pi T).
+    fn kernel(k: usize, n: f64, density: f64, g0: f64, seed: u64) -> (Vec<WireRecord>, f64) {
+        let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let v0 = 2f64.sqrt();
+        let mut out = Vec::with_capacity(k);
+        while out.len() < k {
+            let vi = [r.sample::<f64, _>(StandardNormal), r.sample(StandardNormal)];
+            let vj = [r.sample::<f64, _>(StandardNormal), r.sample(StandardNormal)];
+            let g = [vi[0] - vj[0], vi[1] - vj[1]];
+            let gl = g[0].hypot(g[1]);
+            if r.random::<f64>() * 12.0 > gl {
+                continue; // rejection: rate proportional to |g| (|g| > 12 has weight ~1e-16)
+            }
+            let sin = 2.0 * r.random::<f64>() - 1.0;
+            let cos = (1.0 - sin * sin).sqrt();
+            let (gx, gy) = (g[0] / gl, g[1] / gl);
+            // sigma_hat from j to i, against g: g . s = -|g| cos chi.
+            let s = [-(cos * gx - sin * gy), -(cos * gy + sin * gx)];
+            out.push(WireRecord {
+                i: 0,
+                j: 1,
+                ci: [(vi[0] / v0) as f32, (vi[1] / v0) as f32],
+                cj: [(vj[0] / v0) as f32, (vj[1] / v0) as f32],
+                angle: s[1].atan2(s[0]) as f32,
+                v0: v0 as f32,
+                dt: 0.0,
+                restitution: 1.0,
+            });
+        }
+        let nu = 2.0 * density * g0 * PI.sqrt();
+        (out, k as f64 / (n * nu / 2.0))
+    }
+
+    #[test]
+    fn the_elastic_kernel_gives_the_theory_values() {
+        let k = 200_000;
+        let (n, density, g0) = (16000.0, 0.05, 1.064807);
+        let (recs, dt) = kernel(k, n, density, g0, 5);
+        let mut sums = IntervalSums::default();
+        recs.iter().for_each(|r| sums.add(r, 1.0));
+        let s = sums.finish(n, density, dt);
+        // <phi>/pi: per-collision sd 0.20 (in units of pi) -> SE 0.00045; 4 SE.
+        assert!(
+            (s.phi_mean_over_pi - 0.595167).abs() < 0.0018,
+            "phi {}",
+            s.phi_mean_over_pi
+        );
+        // Gamma: per-collision sd 0.662 -> SE 0.0015; 4 SE.
+        assert!(s.gamma.abs() < 0.006, "Gamma {}", s.gamma);
+        // |b| uniform: chi-square with 19 dof stays below 43.8 with probability 0.999.
+        assert!(s.b_chi2 < 43.8, "b chi2 {}", s.b_chi2);
+        // Eq. (g): relative SE sqrt((ln K + 1.2)/(pi K)) = 0.46 % (theory.md §3); 4 SE.
+        assert!((s.g_contact / g0 - 1.0).abs() < 0.0185, "g {}", s.g_contact);
+        // P(phi) near its analytic values at 90 and 180 degrees (bin averages).
+        assert!(
+            (s.p_phi[PHI_BINS / 2] - 0.3376).abs() < 0.02,
+            "{:?}",
+            s.p_phi
+        );
+    }
+
+    #[test]
+    fn subsampled_records_are_reweighted() {
+        let (recs, dt) = kernel(40_000, 1000.0, 0.05, 1.0, 6);
+        let mut all = IntervalSums::default();
+        let mut half = IntervalSums::default();
+        for (k, r) in recs.iter().enumerate() {
+            all.add(r, 1.0);
+            if k % 2 == 0 {
+                half.add(r, 0.5);
+            }
+        }
+        let (a, h) = (all.finish(1000.0, 0.05, dt), half.finish(1000.0, 0.05, dt));
+        assert!(
+            (h.g_contact / a.g_contact - 1.0).abs() < 0.05,
+            "{} vs {}",
+            h.g_contact,
+            a.g_contact
+        );
+        assert!((half.weight - all.weight).abs() <= 1.0);
+    }
+}

@@ -1,0 +1,140 @@
+//! Per-snapshot observables: temperature, a2, and the 30x30 density and velocity fields.
+//!
+//! Owns: the estimators of one snapshot, following the paper and theory.md §6, §9:
+//! - T = m <v^2> / d (d = 2), a2 = <v^4> / (2 <v^2>^2) - 1 (lab frame, global);
+//! - cell densities n_c = count / (L/30)^2; delta = sqrt(<(n_c - n_H)^2>) (reported over
+//!   n_H), n_M / n_H with n_M the largest cell density;
+//! - delta_u = <(n_c / n_H) (u_c / v0)^2> over cells, u_c the mean velocity of the cell's
+//!   particles and v0 = sqrt(2T/m) from the current global temperature (so that it does
+//!   not decay with T).
+
+use glam::DVec2;
+
+/// Cells per side of the analysis grid (the paper's 30 x 30).
+pub const GRID: usize = 30;
+
+/// Observables of one snapshot (real units; velocities may come scaled, see `scale`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SnapshotStats {
+    /// Temperature T = <v^2>/2 (m = 1, 2D).
+    pub temperature: f64,
+    /// Kurtosis coefficient a2.
+    pub a2: f64,
+    /// delta / n_H.
+    pub delta: f64,
+    /// n_M / n_H.
+    pub n_max: f64,
+    /// delta_u (scaled by the current v0).
+    pub delta_u: f64,
+}
+
+/// Statistics of `n` particles in a box of side `l`, velocities multiplied by `scale`
+/// to get real ones (the scale cancels in everything but T).
+pub fn snapshot_stats(pos: &[DVec2], vel: &[DVec2], l: f64, scale: f64) -> SnapshotStats {
+    let n = pos.len() as f64;
+    let (mut s2, mut s4) = (0.0, 0.0);
+    for v in vel {
+        let v2 = v.length_squared();
+        s2 += v2;
+        s4 += v2 * v2;
+    }
+    let (m2, m4) = (s2 / n, s4 / n);
+    let (count, mom) = grid(pos, vel, l);
+    let cells = (GRID * GRID) as f64;
+    let mean = n / cells;
+    let var = count.iter().map(|&c| (c - mean).powi(2)).sum::<f64>() / cells;
+    let max = count.iter().copied().fold(0.0, f64::max);
+    // v0^2 = <v^2> in the snapshot's own units (2D): u_c / v0 is scale free.
+    let du = count
+        .iter()
+        .zip(&mom)
+        .filter(|(c, _)| **c > 0.0)
+        .map(|(&c, p)| (c / mean) * (*p / c).length_squared() / m2)
+        .sum::<f64>()
+        / cells;
+    SnapshotStats {
+        temperature: 0.5 * m2 * scale * scale,
+        a2: m4 / (2.0 * m2 * m2) - 1.0,
+        delta: var.sqrt() / mean,
+        n_max: max / mean,
+        delta_u: du,
+    }
+}
+
+/// Particle counts and velocity sums per cell of the 30 x 30 grid.
+fn grid(pos: &[DVec2], vel: &[DVec2], l: f64) -> (Vec<f64>, Vec<DVec2>) {
+    let mut count = vec![0.0; GRID * GRID];
+    let mut mom = vec![DVec2::ZERO; GRID * GRID];
+    let k = GRID as f64 / l;
+    for (p, v) in pos.iter().zip(vel) {
+        let cx = ((p.x * k) as usize).min(GRID - 1);
+        let cy = ((p.y * k) as usize).min(GRID - 1);
+        count[cy * GRID + cx] += 1.0;
+        mom[cy * GRID + cx] += *v;
+    }
+    (count, mom)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
+
+    fn gas(n: usize, l: f64, seed: u64) -> (Vec<DVec2>, Vec<DVec2>) {
+        let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let pos = (0..n)
+            .map(|_| DVec2::new(r.random::<f64>() * l, r.random::<f64>() * l))
+            .collect();
+        let vel = (0..n)
+            .map(|_| DVec2::new(r.sample(StandardNormal), r.sample(StandardNormal)))
+            .collect();
+        (pos, vel)
+    }
+
+    #[test]
+    fn a_maxwellian_ideal_gas_gives_the_noise_floors() {
+        // N = 64000 uniform positions, Gaussian velocities. Per-snapshot SE (theory.md
+        // section 6 and the 2D Maxwellian): a2 about sqrt(20/N)/2 = 0.0088; delta/n_H
+        // 0.1185 +- 0.0028; n_M/n_H 1.40 +- 0.047; delta_u = (1-1/900) 900/N +- 3.3 %.
+        let n = 64000;
+        let (pos, vel) = gas(n, 100.0, 1);
+        let s = snapshot_stats(&pos, &vel, 100.0, 1.0);
+        assert!(s.a2.abs() < 4.0 * 0.0088, "a2 {}", s.a2);
+        assert!((s.delta - 0.1185).abs() < 4.0 * 0.0028, "delta {}", s.delta);
+        assert!((s.n_max - 1.40).abs() < 4.0 * 0.047, "n_max {}", s.n_max);
+        let du = 899.0 / n as f64;
+        assert!(
+            (s.delta_u / du - 1.0).abs() < 4.0 * 0.033,
+            "delta_u {}",
+            s.delta_u
+        );
+        assert!(
+            (s.temperature - 1.0).abs() < 4.0 * (1.0 / n as f64).sqrt(),
+            "T {}",
+            s.temperature
+        );
+    }
+
+    #[test]
+    fn all_particles_in_one_cell_give_n_max_900() {
+        let (_, vel) = gas(1000, 90.0, 2);
+        let pos = vec![DVec2::new(1.0, 1.0); 1000];
+        let s = snapshot_stats(&pos, &vel, 90.0, 1.0);
+        assert!((s.n_max - 900.0).abs() < 1e-9);
+        // delta/n_H = sqrt(899) when one cell holds everything.
+        assert!((s.delta - 899f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_velocity_scale_changes_only_the_temperature() {
+        let (pos, vel) = gas(5000, 50.0, 3);
+        let a = snapshot_stats(&pos, &vel, 50.0, 1.0);
+        let b = snapshot_stats(&pos, &vel, 50.0, 1e-4);
+        assert!((b.temperature / a.temperature - 1e-8).abs() < 1e-20);
+        assert_eq!(
+            (a.a2, a.delta, a.n_max, a.delta_u),
+            (b.a2, b.delta, b.n_max, b.delta_u)
+        );
+    }
+}

@@ -1,0 +1,106 @@
+//! Analysis estimators on real MD data that went through the wire format: the elastic
+//! gas at n = 0.05, N = 16000, against theory.md §3, §5, §6, §8.
+
+use crate::util::theory;
+use gran_node::analysis::collisions::IntervalSums;
+use gran_node::analysis::fields::snapshot_stats;
+use gran_node::engine::Control;
+use gran_node::engine::md::{Md, MdKnobs, MdParams};
+use gran_node::protocol::stream::{RunStream, Sink};
+use gran_node::protocol::{self, Body, Kind, RunStart, blob};
+
+struct Messages(Vec<Vec<u8>>);
+
+impl Sink for &mut Messages {
+    fn send(&mut self, _: Kind, m: Vec<u8>) -> Control {
+        self.0.push(m);
+        Control::Continue
+    }
+}
+
+#[test]
+fn the_elastic_gas_at_n_005_matches_theory() {
+    let l = 80.0 / (2.0 * 2f64.sqrt() * 0.05);
+    let p = MdParams {
+        particles: 16000,
+        box_side: l,
+        restitution: 1.0,
+        warmup_tau: 3.0,
+        tau_max: 60.0,
+        snapshot_every: 1.0,
+        seed: 17,
+        knobs: MdKnobs::default(),
+    };
+    let start = RunStart {
+        scene: "el".into(),
+        engine: "md".into(),
+        run: 0,
+        seed: 17,
+        particles: 16000,
+        box_side: l,
+        restitution: 1.0,
+        snapshot_every: 1.0,
+        collision_window: 5.0,
+        record_probability: 1.0,
+        software: "test".into(),
+        meta_json: "{}".into(),
+    };
+    let mut msgs = Messages(vec![]);
+    let mut stream = RunStream::new(&mut msgs, &start, 1).expect("stream");
+    Md::new(p).expect("md").run(&mut stream);
+    drop(stream);
+    let (mut times, mut fields, mut windows) = (vec![], vec![], vec![]);
+    let mut window = IntervalSums::default();
+    for m in &msgs.0 {
+        match protocol::decode(m).expect("decodes") {
+            (h, Body::Snapshot(s)) => {
+                times.push((s.index, s.time));
+                if h.tau >= 0.0 {
+                    let (pos, vel) = blob::decode_snapshot(&s.data);
+                    fields.push(snapshot_stats(&pos, &vel, l, s.velocity_scale));
+                }
+            }
+            (_, Body::CollisionBatch(c)) if c.interval >= 0 => {
+                // Interval k runs from snapshot k to k + 1; windows of 5 are aligned to 0.
+                blob::records(&c.records).for_each(|r| window.add(&r, c.probability));
+                if (c.interval + 1) % 5 == 0 {
+                    windows.push((std::mem::take(&mut window), c.interval + 1));
+                }
+            }
+            _ => {}
+        }
+    }
+    let time_of = |k: i64| times.iter().find(|(j, _)| *j == k).expect("snapshot").1;
+    let mut g = vec![];
+    let mut phi = vec![];
+    for (sums, end) in &windows {
+        let dt = time_of(*end) - time_of(end - 5);
+        let s = sums.finish(16000.0, 16000.0 / (l * l), dt);
+        g.push(s.g_contact);
+        phi.push(s.phi_mean_over_pi);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let g0 = theory("g0_n0.05");
+    // 12 windows of 80000 collisions: per-window relative SE 0.78 % (theory.md §3), so the
+    // mean has about 0.23 %; the target is 1.5 %.
+    let gm = mean(&g);
+    assert!(
+        (gm / g0 - 1.0).abs() < 0.015,
+        "g(sigma+) = {gm} vs g0 = {g0}"
+    );
+    // <phi>_el: about 0.0001 pi per window of 80000; target 0.002 pi.
+    let pm = mean(&phi);
+    assert!((pm - 0.5952).abs() < 0.002, "<phi>/pi = {pm}");
+    // Fields, averaged over the 61 snapshots tau = 0..60 (per-snapshot sd: delta 0.0051,
+    // n_M/n_H 0.093, delta_u 1.5e-3; theory.md §8b): targets 0.219 +- 0.004,
+    // 1.77 +- 0.05, 0.0560 +- 0.0015.
+    let d = mean(&fields.iter().map(|f| f.delta).collect::<Vec<_>>());
+    let nm = mean(&fields.iter().map(|f| f.n_max).collect::<Vec<_>>());
+    let du = mean(&fields.iter().map(|f| f.delta_u).collect::<Vec<_>>());
+    eprintln!(
+        "elastic n = 0.05: g = {gm:.4}, phi = {pm:.4} pi, delta = {d:.4}, n_M = {nm:.3}, delta_u = {du:.5}"
+    );
+    assert!((d - 0.219).abs() < 0.004, "delta_el/n_H = {d}");
+    assert!((nm - 1.77).abs() < 0.05, "n_M/n_H = {nm}");
+    assert!((du - 0.0560).abs() < 0.0015, "delta_u = {du}");
+}
