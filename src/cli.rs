@@ -33,6 +33,10 @@ pub enum Command {
     /// and prints collisions per CPU-second (user+sys of this process), events per
     /// collision and memory per disk; `--csv F` appends the rows to a CSV file.
     Bench(node::bench::BenchArgs),
+    /// Analyze recordings: energy vs Haff, a2, fields, collisional averages, summary.
+    ///
+    /// In progress: recordings only (live input over Zenoh and figures come next).
+    Analyze(node::analyze::AnalyzeArgs),
     /// Run the Zenoh router that every node connects to (tcp/127.0.0.1:7447 by default).
     Router(node::router::RouterArgs),
     /// Record every message on the bus (or a key expression) into an MCAP file.
@@ -66,6 +70,7 @@ pub fn main() -> ExitCode {
         Command::Md(a) => node::md::main(&a),
         Command::Bench(a) => node::bench::main(&a),
         Command::Router(a) => node::router::main(&a),
+        Command::Analyze(a) => node::analyze::main(&a),
         Command::Record(a) => node::record::main(&a),
         Command::Replay(a) => node::replay::main(&a),
         Command::Info(a) => node::files::info(&a),

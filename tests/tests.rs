@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per area.
 mod analysis;
+mod analyze_cli;
 mod bus;
 mod bus_faults;
 mod cli;

@@ -7,3 +7,45 @@
 
 pub mod collisions;
 pub mod fields;
+pub mod run;
+pub mod summary;
+
+use crate::protocol::keys::RunKey;
+use crate::protocol::{self, Kind};
+use std::collections::BTreeMap;
+
+/// Every run seen, grouped by scene and engine.
+#[derive(Debug, Default)]
+pub struct Analyzer {
+    /// Per run.
+    pub runs: BTreeMap<RunKey, run::RunAnalysis>,
+    /// Messages on data keys that did not decode.
+    pub rejected: u64,
+}
+
+impl Analyzer {
+    /// Takes one message received on `key` (analysis keys are never ingested as data).
+    pub fn add(&mut self, key: &str, bytes: &[u8]) {
+        let Some((rk, _)) = RunKey::parse_data(key) else {
+            return;
+        };
+        match protocol::decode(bytes) {
+            Ok((h, b)) if h.kind != Kind::Status => {
+                self.runs.entry(rk).or_default().add(&h, &b, bytes)
+            }
+            Ok(_) => {}
+            Err(_) => self.rejected += 1,
+        }
+    }
+
+    /// The (scene, engine) groups and their runs.
+    pub fn groups(&self) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
+        let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
+        for (rk, r) in &self.runs {
+            g.entry((rk.scene.to_string(), rk.engine.to_string()))
+                .or_default()
+                .push(r);
+        }
+        g
+    }
+}

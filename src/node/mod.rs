@@ -2,6 +2,7 @@
 //!
 //! Owns: everything between the command line and the engines (files, terminals).
 
+pub mod analyze;
 pub mod bench;
 mod bench_bus;
 pub mod files;

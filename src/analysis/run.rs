@@ -1,0 +1,147 @@
+//! One run's analysis, message by message.
+//!
+//! Owns: turning a run's decoded messages into per-snapshot rows and per-window
+//! collisional averages. Windows are `collision_window` long and aligned to tau = 0
+//! (window w covers [w dtau, (w+1) dtau)); their real duration comes from the bounding
+//! snapshots' times. Snapshot parts are joined before they are measured. Completeness
+//! is the wire audit's verdict.
+
+use super::collisions::{IntervalStats, IntervalSums};
+use super::fields::{SnapshotStats, snapshot_stats};
+use crate::protocol::stream::Audit;
+use crate::protocol::{Body, Header, RunStart, blob};
+use glam::DVec2;
+use std::collections::BTreeMap;
+
+/// One snapshot's row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Tau.
+    pub tau: f64,
+    /// Real time.
+    pub time: f64,
+    /// Collisions so far.
+    pub collisions: u64,
+    /// The snapshot's observables.
+    pub stats: SnapshotStats,
+}
+
+/// One window's averages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Window {
+    /// Window index w: tau in [w dtau, (w+1) dtau).
+    pub index: i64,
+    /// Start tau.
+    pub tau: f64,
+    /// The averages.
+    pub stats: IntervalStats,
+    /// Collisions per particle per unit time in the window.
+    pub rate: f64,
+}
+
+/// Everything gathered of one run so far.
+#[derive(Debug, Default)]
+pub struct RunAnalysis {
+    /// The run's metadata, once received.
+    pub start: Option<RunStart>,
+    /// Per snapshot, in tau order.
+    pub rows: BTreeMap<i64, Row>,
+    /// Real time of each snapshot index (for window durations).
+    times: BTreeMap<i64, (f64, u64)>,
+    /// Collision sums per window index.
+    sums: BTreeMap<i64, IntervalSums>,
+    parts: BTreeMap<i64, (Vec<DVec2>, Vec<DVec2>)>,
+    /// Sequence audit of the run's data messages.
+    pub audit: Audit,
+}
+
+impl RunAnalysis {
+    fn every(&self) -> f64 {
+        self.start.as_ref().map_or(1.0, |s| s.snapshot_every)
+    }
+
+    fn per_window(&self) -> i64 {
+        self.start.as_ref().map_or(5, |s| {
+            (s.collision_window / s.snapshot_every).round() as i64
+        })
+    }
+
+    /// Takes one decoded message of this run.
+    pub fn add(&mut self, h: &Header, b: &Body, raw: &[u8]) {
+        self.audit.add(h, b, raw);
+        match b {
+            Body::RunStart(s) => self.start = Some(s.clone()),
+            Body::Snapshot(s) => self.snapshot(h, s),
+            Body::CollisionBatch(c) => {
+                let w = c.interval.div_euclid(self.per_window());
+                let sums = self.sums.entry(w).or_default();
+                blob::records(&c.records).for_each(|r| sums.add(&r, c.probability));
+            }
+            _ => {}
+        }
+    }
+
+    fn snapshot(&mut self, h: &Header, s: &crate::protocol::Snapshot) {
+        let (pos, vel) = blob::decode_snapshot(&s.data);
+        let part = self.parts.entry(s.index).or_default();
+        part.0.extend(pos);
+        part.1.extend(vel);
+        if part.0.len() < s.particles as usize {
+            return;
+        }
+        let Some((pos, vel)) = self.parts.remove(&s.index) else {
+            return;
+        };
+        let l = self.start.as_ref().map_or(0.0, |st| st.box_side);
+        if l <= 0.0 {
+            return;
+        }
+        let stats = snapshot_stats(&pos, &vel, l, s.velocity_scale);
+        self.times.insert(s.index, (s.time, s.collisions));
+        self.rows.insert(
+            s.index,
+            Row {
+                tau: h.tau,
+                time: s.time,
+                collisions: s.collisions,
+                stats,
+            },
+        );
+    }
+
+    /// The windows whose bounding snapshots both arrived.
+    pub fn windows(&self) -> Vec<Window> {
+        let Some(start) = &self.start else {
+            return vec![];
+        };
+        let (n, l) = (f64::from(start.particles), start.box_side);
+        let k = self.per_window();
+        self.sums
+            .iter()
+            .filter_map(|(&w, sums)| {
+                let (t0, c0) = *self.times.get(&(w * k))?;
+                let (t1, c1) = *self.times.get(&((w + 1) * k))?;
+                let dt = t1 - t0;
+                Some(Window {
+                    index: w,
+                    tau: (w * k) as f64 * self.every(),
+                    stats: sums.finish(n, n / (l * l), dt),
+                    rate: 2.0 * (c1 - c0) as f64 / (n * dt),
+                })
+            })
+            .collect()
+    }
+
+    /// Mean of `f` over the warm-up snapshots after the random start (tau in
+    /// (tau_first, 0]): the elastic reference of a field.
+    pub fn elastic_mean(&self, f: impl Fn(&SnapshotStats) -> f64) -> Option<f64> {
+        let first = self.rows.keys().next().copied()?;
+        let v: Vec<f64> = self
+            .rows
+            .iter()
+            .filter(|(k, r)| **k > first && r.tau <= 0.0)
+            .map(|(_, r)| f(&r.stats))
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}

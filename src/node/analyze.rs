@@ -1,0 +1,148 @@
+//! `gran-node analyze`: the paper's observables from recordings (live input follows).
+//!
+//! Owns: the analysis process: reading inputs into an [`Analyzer`], writing per scene
+//! and engine `timeseries.csv` (per snapshot, averaged over runs, with standard
+//! errors), `collisional.csv` (per window) and `summary.json`.
+
+use crate::analysis::Analyzer;
+use crate::analysis::run::RunAnalysis;
+use crate::analysis::summary::summary;
+use crate::record;
+use anyhow::Context;
+use std::io::{BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `gran-node analyze`.
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// Recordings to analyze (.mcap); their runs are averaged per scene and engine.
+    #[arg(long, required = true, num_args = 1.., value_name = "FILE")]
+    input: Vec<PathBuf>,
+    /// Output folder: DIR/<scene>/<engine>/{timeseries.csv, collisional.csv, summary.json}.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+/// Runs the analysis of recordings.
+pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
+    let mut an = Analyzer::default();
+    for path in &a.input {
+        let f = super::open_recording(path)?;
+        for m in record::read(BufReader::new(f)) {
+            match m {
+                Ok(m) => an.add(&m.key, &m.data),
+                Err(e) => {
+                    eprintln!(
+                        "gran-node analyze: {}: stopped reading: {e}",
+                        path.display()
+                    );
+                    break;
+                }
+            }
+        }
+    }
+    for ((scene, engine), runs) in an.groups() {
+        let dir = a.out.join(&scene).join(&engine);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_timeseries(&dir.join("timeseries.csv"), &runs)?;
+        write_collisional(&dir.join("collisional.csv"), &runs)?;
+        let s = summary(&scene, &engine, &runs);
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
+            .with_context(|| format!("writing {}", p.display()))?;
+        println!("{scene}/{engine}: {} runs -> {}", runs.len(), dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, (var / n).sqrt())
+}
+
+fn write_timeseries(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(
+        f,
+        "tau,temperature,temperature_err,a2,a2_err,delta_over_el,n_max,delta_u_over_el,runs"
+    )?;
+    let Some(first) = runs.first() else {
+        return Ok(());
+    };
+    let refs: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|r| {
+            (
+                r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN),
+                r.elastic_mean(|s| s.delta_u).unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    for (k, row) in &first.rows {
+        let rows: Vec<_> = runs
+            .iter()
+            .zip(&refs)
+            .filter_map(|(r, rf)| r.rows.get(k).map(|x| (x, rf)))
+            .collect();
+        let col = |g: &dyn Fn(&crate::analysis::run::Row, &(f64, f64)) -> f64| {
+            mean_se(&rows.iter().map(|(x, rf)| g(x, rf)).collect::<Vec<_>>())
+        };
+        let (t, te) = col(&|x, _| x.stats.temperature);
+        let (a2, a2e) = col(&|x, _| x.stats.a2);
+        let (d, _) = col(&|x, rf| x.stats.delta / rf.0);
+        let (nm, _) = col(&|x, _| x.stats.n_max);
+        let (du, _) = col(&|x, rf| x.stats.delta_u / rf.1);
+        writeln!(
+            f,
+            "{},{t},{te},{a2},{a2e},{d},{nm},{du},{}",
+            row.tau,
+            rows.len()
+        )?;
+    }
+    f.flush()
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_collisional(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(
+        f,
+        "tau,g_contact,g_contact_err,gamma,gamma_err,phi_mean_over_pi,phi_mean_over_pi_err,b_chi2,runs"
+    )?;
+    let all: Vec<_> = runs.iter().map(|r| r.windows()).collect();
+    let Some(first) = all.first() else {
+        return Ok(());
+    };
+    for w in first {
+        let same: Vec<_> = all
+            .iter()
+            .filter_map(|ws| ws.iter().find(|x| x.index == w.index))
+            .collect();
+        let col = |g: &dyn Fn(&crate::analysis::run::Window) -> f64| {
+            mean_se(&same.iter().map(|x| g(x)).collect::<Vec<_>>())
+        };
+        let (g, ge) = col(&|x| x.stats.g_contact);
+        let (gm, gme) = col(&|x| x.stats.gamma);
+        let (p, pe) = col(&|x| x.stats.phi_mean_over_pi);
+        let (c, _) = col(&|x| x.stats.b_chi2);
+        writeln!(
+            f,
+            "{},{g},{ge},{gm},{gme},{p},{pe},{c},{}",
+            w.tau,
+            same.len()
+        )?;
+    }
+    f.flush()
+        .with_context(|| format!("writing {}", path.display()))
+}

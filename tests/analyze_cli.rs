@@ -1,0 +1,118 @@
+//! `gran-node analyze` on a real recording: the 20 runs of the stable box, recorded
+//! through the wire format into MCAP, analyzed by the binary, checked against theory.
+
+use crate::util::{repo, theory};
+use gran_node::engine::Control;
+use gran_node::engine::md::Md;
+use gran_node::protocol::keys::{Id, RunKey};
+use gran_node::protocol::stream::{RunStream, Sink};
+use gran_node::protocol::{Kind, RunStart};
+use gran_node::record::Recorder;
+use std::collections::BTreeMap;
+
+struct ToFile<'a> {
+    rec: &'a mut Recorder<std::io::BufWriter<std::fs::File>>,
+    run: RunKey,
+}
+
+impl Sink for ToFile<'_> {
+    fn send(&mut self, kind: Kind, m: Vec<u8>) -> Control {
+        self.rec
+            .write(&self.run.data(kind), &m, 0, 0)
+            .expect("write");
+        Control::Continue
+    }
+}
+
+#[test]
+fn the_stable_box_summary_matches_theory() {
+    let scene = gran_node::config::load_scenes(repo("nodes/small-hcs.toml"))
+        .expect("scene")
+        .remove(0);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("hcs.mcap");
+    let f = std::io::BufWriter::new(std::fs::File::create(&file).expect("create"));
+    let mut rec = Recorder::new(f, &BTreeMap::new()).expect("recorder");
+    for k in 0..scene.runs {
+        let run = RunKey {
+            scene: Id::new("scene", &scene.name).expect("id"),
+            engine: Id::new("engine", "md").expect("id"),
+            run: k,
+        };
+        let start = RunStart {
+            scene: scene.name.clone(),
+            engine: "md".into(),
+            run: k,
+            seed: scene.run_seed(k),
+            particles: scene.particles as u32,
+            box_side: scene.box_side,
+            restitution: scene.restitution,
+            snapshot_every: scene.snapshot_every,
+            collision_window: scene.collision_window,
+            record_probability: 1.0,
+            software: "test".into(),
+            meta_json: "{}".into(),
+        };
+        let mut stream = RunStream::new(ToFile { rec: &mut rec, run }, &start, 1).expect("stream");
+        let r = Md::new(scene.md_params(k)).expect("md").run(&mut stream);
+        stream
+            .finish(0, r.events.collisions, 0.0, "")
+            .expect("finish");
+    }
+    rec.finish().expect("finish");
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_gran-node"))
+        .args([
+            "analyze",
+            "--input",
+            file.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("analyze");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("small-hcs/md/summary.json")).expect("summary"),
+    )
+    .expect("json");
+    eprintln!("small-hcs summary: {s}");
+    assert_eq!(s["complete"], true, "{s}");
+    assert_eq!(s["runs"], 20);
+    // Stable box: the plateau never ends, so there is no tau_st, tau* or s_n.
+    assert!(
+        s["tau_st"].is_null() && s["tau_star"].is_null() && s["s_n"].is_null(),
+        "{s}"
+    );
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing: {s}"));
+    // The same bands as the engine's own HCS test (md_physics): zeta 1 %, a2 +- 0.006.
+    let zeta_eff = theory("zeta_eff_per_actual_collision_vNE");
+    assert!(
+        (num("zeta_star_measured") / zeta_eff - 1.0).abs() < 0.01,
+        "{s}"
+    );
+    assert!(num("zeta_star_measured_err") < 0.002 * zeta_eff);
+    assert!(
+        (num("a2_hcs") + 0.030).abs() < 0.006 && num("a2_hcs_err") <= 0.002,
+        "{s}"
+    );
+    // g_HCS = (1+alpha)/(2 alpha) g0 = 1.0720 at n = 0.0125, within 2 % (the band;
+    // about 8 windows x 20 runs of 5000 collisions, SE ~ 0.2 %).
+    let g_hcs = theory("gHCS_n0.0125");
+    assert!((num("g_contact_hcs") / g_hcs - 1.0).abs() < 0.02, "{s}");
+    // The warm-up of 5 tau is one elastic window: <phi>_el and Enskog's rate.
+    assert!(
+        (num("phi_mean_elastic_over_pi") - 0.5952).abs() < 0.002,
+        "{s}"
+    );
+    assert!(
+        (num("collision_rate_elastic_over_theory") - 1.0).abs() < 0.01,
+        "{s}"
+    );
+    let ts = std::fs::read_to_string(out.join("small-hcs/md/timeseries.csv")).expect("csv");
+    assert_eq!(
+        ts.lines().count(),
+        1 + 56,
+        "header and one row per snapshot tau -5..50"
+    );
+}
