@@ -35,7 +35,8 @@ pub enum Command {
     Bench(node::bench::BenchArgs),
     /// Analyze recordings: energy vs Haff, a2, fields, collisional averages, summary.
     ///
-    /// In progress: recordings only (live input over Zenoh and figures come next).
+    /// Reads recordings (--input), or subscribes live (default: gran/data/**) until
+    /// --runs N runs have ended or the bus is idle. In progress: figures come next.
     Analyze(node::analyze::AnalyzeArgs),
     /// Run the Zenoh router that every node connects to (tcp/127.0.0.1:7447 by default).
     Router(node::router::RouterArgs),

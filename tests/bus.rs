@@ -131,3 +131,42 @@ fn the_shipped_zenoh_configs_work() {
     audit(&read_all(&file)).verdict().expect("complete");
     drop(r);
 }
+
+#[test]
+fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("run.mcap");
+    let (live_out, rec_out) = (dir.path().join("live"), dir.path().join("rec"));
+    let rec = recorder(&ep, file.to_str().expect("utf-8"), &["--runs", "1"]);
+    let live = spawn(&[
+        "analyze",
+        "--connect",
+        &ep,
+        "--runs",
+        "1",
+        "--out",
+        live_out.to_str().expect("utf-8"),
+    ]);
+    let md = engine(&ep, "nodes/demo.toml", "record,analyze");
+    assert!(finish(md, Duration::from_secs(60)).status.success());
+    assert!(finish(rec, Duration::from_secs(30)).status.success());
+    let l = finish(live, Duration::from_secs(30));
+    assert!(l.status.success(), "{}", String::from_utf8_lossy(&l.stderr));
+    let o = crate::procs::bin()
+        .args([
+            "analyze",
+            "--input",
+            file.to_str().expect("utf-8"),
+            "--out",
+            rec_out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("analyze");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["summary.json", "timeseries.csv", "collisional.csv"] {
+        let a = std::fs::read_to_string(live_out.join("demo/md").join(f)).expect("live output");
+        let b = std::fs::read_to_string(rec_out.join("demo/md").join(f)).expect("recording output");
+        assert_eq!(a, b, "{f} differs between live and recorded analysis");
+    }
+}

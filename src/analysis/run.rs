@@ -51,6 +51,8 @@ pub struct RunAnalysis {
     /// Collision sums per window index.
     sums: BTreeMap<i64, IntervalSums>,
     parts: BTreeMap<i64, (Vec<DVec2>, Vec<DVec2>)>,
+    /// Snapshots that arrived before the run's start (measured once it comes).
+    pending: Vec<(Header, crate::protocol::Snapshot)>,
     /// Sequence audit of the run's data messages.
     pub audit: Audit,
 }
@@ -70,7 +72,13 @@ impl RunAnalysis {
     pub fn add(&mut self, h: &Header, b: &Body, raw: &[u8]) {
         self.audit.add(h, b, raw);
         match b {
-            Body::RunStart(s) => self.start = Some(s.clone()),
+            Body::RunStart(s) => {
+                self.start = Some(s.clone());
+                for (h, snap) in std::mem::take(&mut self.pending) {
+                    self.snapshot(&h, &snap);
+                }
+            }
+            Body::Snapshot(s) if self.start.is_none() => self.pending.push((*h, s.clone())),
             Body::Snapshot(s) => self.snapshot(h, s),
             Body::CollisionBatch(c) => {
                 let w = c.interval.div_euclid(self.per_window());

@@ -16,18 +16,80 @@ use std::process::ExitCode;
 /// Arguments of `gran-node analyze`.
 #[derive(Debug, clap::Args)]
 pub struct AnalyzeArgs {
-    /// Recordings to analyze (.mcap); their runs are averaged per scene and engine.
-    #[arg(long, required = true, num_args = 1.., value_name = "FILE")]
+    /// Recordings to analyze (.mcap); without it, analyze live from the bus.
+    #[arg(long, num_args = 1.., value_name = "FILE")]
     input: Vec<PathBuf>,
+    /// Live: the data to subscribe to.
+    #[arg(long, default_value = crate::protocol::keys::ALL_DATA, value_name = "EXPR")]
+    key: String,
+    /// Live: stop after this many runs have ended.
+    #[arg(long, value_name = "N")]
+    runs: Option<u32>,
+    /// Live: stop after this many seconds without a message, once one has arrived.
+    #[arg(long, value_name = "SECONDS")]
+    idle: Option<f64>,
+    #[command(flatten)]
+    transport: crate::transport::TransportArgs,
     /// Output folder: DIR/<scene>/<engine>/{timeseries.csv, collisional.csv, summary.json}.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
 }
 
-/// Runs the analysis of recordings.
+/// Runs the analysis of recordings, or live.
 pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
+    let an = if a.input.is_empty() {
+        live(a)?
+    } else {
+        recordings(&a.input)?
+    };
+    write_outputs(&an, &a.out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
+fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
+    use crate::protocol::keys::{self, Id};
+    use std::time::{Duration, Instant};
+    use zenoh::Wait;
+    let stop = super::signal::Stop::install();
+    let session = a.transport.open(crate::transport::Mode::Client)?;
+    let sub = session
+        .declare_subscriber(&a.key)
+        .with(zenoh::handlers::FifoChannel::new(32))
+        .wait()
+        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", a.key))?;
+    let me = Id::new("id", &format!("analyze-{}", std::process::id()))?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys::alive(&Id::new("role", "analyze")?, &me))
+        .wait();
     let mut an = Analyzer::default();
-    for path in &a.input {
+    let (mut ended, mut last) = (0u32, None::<Instant>);
+    while !stop.requested() {
+        if let Some(s) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
+            let key = s.key_expr().as_str().to_string();
+            let bytes = s.payload().to_bytes();
+            ended += u32::from(key.ends_with("/run_end"));
+            an.add(&key, &bytes);
+            last = Some(Instant::now());
+        }
+        if a.runs.is_some_and(|n| ended >= n) {
+            break;
+        }
+        if let (Some(idle), Some(t)) = (a.idle, last) {
+            if t.elapsed().as_secs_f64() >= idle {
+                break;
+            }
+        }
+    }
+    session.close().wait().ok();
+    Ok(an)
+}
+
+/// Reads recordings into an analyzer.
+fn recordings(inputs: &[PathBuf]) -> anyhow::Result<Analyzer> {
+    let mut an = Analyzer::default();
+    for path in inputs {
         let f = super::open_recording(path)?;
         for m in record::read(BufReader::new(f)) {
             match m {
@@ -42,8 +104,13 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
+    Ok(an)
+}
+
+/// Writes the outputs of every scene and engine under `out`.
+fn write_outputs(an: &Analyzer, out: &Path) -> anyhow::Result<()> {
     for ((scene, engine), runs) in an.groups() {
-        let dir = a.out.join(&scene).join(&engine);
+        let dir = out.join(&scene).join(&engine);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_timeseries(&dir.join("timeseries.csv"), &runs)?;
         write_collisional(&dir.join("collisional.csv"), &runs)?;
@@ -53,7 +120,7 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("writing {}", p.display()))?;
         println!("{scene}/{engine}: {} runs -> {}", runs.len(), dir.display());
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 fn mean_se(v: &[f64]) -> (f64, f64) {
