@@ -109,6 +109,15 @@ fn the_stable_box_summary_matches_theory() {
         (num("collision_rate_elastic_over_theory") - 1.0).abs() < 0.01,
         "{s}"
     );
+    // P(|b|) stays uniform (density 2 per sigma) in every window: 20 runs x ~5000
+    // collisions a window give about 5000 per bin, SE 1.4 % of 2; 6 SE.
+    let pb = std::fs::read_to_string(out.join("small-hcs/md/p_b.csv")).expect("p_b.csv");
+    for line in pb.lines().skip(1) {
+        for v in line.split(',').skip(1) {
+            let v: f64 = v.parse().expect("number");
+            assert!((v - 2.0).abs() < 6.0 * 0.028, "P(b) bin {v} in {line}");
+        }
+    }
     let ts = std::fs::read_to_string(out.join("small-hcs/md/timeseries.csv")).expect("csv");
     assert_eq!(
         ts.lines().count(),

@@ -114,6 +114,7 @@ fn write_outputs(an: &Analyzer, out: &Path) -> anyhow::Result<()> {
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_timeseries(&dir.join("timeseries.csv"), &runs)?;
         write_collisional(&dir.join("collisional.csv"), &runs)?;
+        write_histograms(&dir, &runs)?;
         let s = summary(&scene, &engine, &runs);
         let p = dir.join("summary.json");
         std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
@@ -212,4 +213,48 @@ fn write_collisional(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
     }
     f.flush()
         .with_context(|| format!("writing {}", path.display()))
+}
+
+/// `p_b.csv` and `p_phi.csv`: one row per window, the run-averaged density per bin
+/// (bin centres in the header: |b| in sigma, phi in units of pi).
+fn write_histograms(dir: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
+    use crate::analysis::collisions::{B_BINS, PHI_BINS};
+    let all: Vec<_> = runs.iter().map(|r| r.windows()).collect();
+    let Some(first) = all.first() else {
+        return Ok(());
+    };
+    let tables: [(
+        &str,
+        usize,
+        f64,
+        fn(&crate::analysis::run::Window) -> &Vec<f64>,
+    ); 2] = [
+        ("p_b.csv", B_BINS, 0.5, |w| &w.stats.p_b),
+        ("p_phi.csv", PHI_BINS, 1.0, |w| &w.stats.p_phi),
+    ];
+    for (name, bins, top, pick) in tables {
+        let path = dir.join(name);
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let head: Vec<String> = (0..bins)
+            .map(|k| format!("{}", (k as f64 + 0.5) * top / bins as f64))
+            .collect();
+        writeln!(f, "tau,{}", head.join(","))?;
+        for w in first {
+            let same: Vec<_> = all
+                .iter()
+                .filter_map(|ws| ws.iter().find(|x| x.index == w.index))
+                .collect();
+            let cols: Vec<String> = (0..bins)
+                .map(|k| {
+                    (same.iter().map(|x| pick(x)[k]).sum::<f64>() / same.len() as f64).to_string()
+                })
+                .collect();
+            writeln!(f, "{},{}", w.tau, cols.join(","))?;
+        }
+        f.flush()
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
 }
