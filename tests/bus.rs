@@ -138,7 +138,7 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("run.mcap");
     let (live_out, rec_out) = (dir.path().join("live"), dir.path().join("rec"));
-    let rec = recorder(&ep, file.to_str().expect("utf-8"), &["--runs", "1"]);
+    let rec = recorder(&ep, file.to_str().expect("utf-8"), &["--idle", "2"]);
     let live = spawn(&[
         "analyze",
         "--connect",
@@ -164,6 +164,13 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
         .output()
         .expect("analyze");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The live analyzer published its summary on the analysis plane, and the recorder,
+    // subscribed to gran/**, recorded it (analysis keys are never analyzed as data).
+    let keys: Vec<String> = read_all(&file).into_iter().map(|m| m.key).collect();
+    assert!(
+        keys.iter().any(|k| k == "gran/analysis/demo/md/summary"),
+        "{keys:?}"
+    );
     for f in ["summary.json", "timeseries.csv", "collisional.csv"] {
         let a = std::fs::read_to_string(live_out.join("demo/md").join(f)).expect("live output");
         let b = std::fs::read_to_string(rec_out.join("demo/md").join(f)).expect("recording output");

@@ -64,14 +64,20 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
         .declare_token(keys::alive(&Id::new("role", "analyze")?, &me))
         .wait();
     let mut an = Analyzer::default();
-    let (mut ended, mut last) = (0u32, None::<Instant>);
+    let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
     while !stop.requested() {
         if let Some(s) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
             let key = s.key_expr().as_str().to_string();
             let bytes = s.payload().to_bytes();
-            ended += u32::from(key.ends_with("/run_end"));
             an.add(&key, &bytes);
             last = Some(Instant::now());
+            if key.ends_with("/run_end") {
+                ended += 1;
+                publish_summaries(&session, &an);
+            } else if key.ends_with("/snapshot") && shown.elapsed() >= Duration::from_secs(1) {
+                status_lines(&an);
+                shown = Instant::now();
+            }
         }
         if a.runs.is_some_and(|n| ended >= n) {
             break;
@@ -84,6 +90,45 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     }
     session.close().wait().ok();
     Ok(an)
+}
+
+/// One line per run on stderr: tau, T over Haff's law, a2, and how far behind the
+/// engine the analysis is (wall-clock age of the last snapshot).
+fn status_lines(an: &Analyzer) {
+    for (rk, r) in &an.runs {
+        let (Some(start), Some(row)) = (&r.start, r.rows.values().next_back()) else {
+            continue;
+        };
+        let haff = (-2.0 * crate::theory::zeta0(start.restitution) * row.tau.max(0.0)).exp();
+        eprintln!(
+            "analyze {}/{}/{}: tau {:.1}, T/T_Haff {:.3}, a2 {:.4}",
+            rk.scene,
+            rk.engine,
+            rk.run,
+            row.tau,
+            row.stats.temperature / haff,
+            row.stats.a2
+        );
+    }
+}
+
+/// Publishes each group's current summary on `gran/analysis/<scene>/<engine>/summary`.
+fn publish_summaries(session: &zenoh::Session, an: &Analyzer) {
+    use crate::protocol::keys::{self, Id};
+    use zenoh::Wait;
+    for ((scene, engine), runs) in an.groups() {
+        let (Ok(s), Ok(e), Ok(w)) = (
+            Id::new("scene", &scene),
+            Id::new("engine", &engine),
+            Id::new("what", "summary"),
+        ) else {
+            continue;
+        };
+        let json = summary(&scene, &engine, &runs).to_string();
+        if let Err(err) = session.put(keys::analysis(&s, &e, &w), json).wait() {
+            eprintln!("gran-node analyze: publishing the summary of {scene}/{engine}: {err}");
+        }
+    }
 }
 
 /// Reads recordings into an analyzer.
