@@ -260,6 +260,9 @@ fn write_collisional(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// Which histogram of a window a table shows.
+type Pick = fn(&crate::analysis::run::Window) -> &Vec<f64>;
+
 /// `p_b.csv` and `p_phi.csv`: one row per window, the run-averaged density per bin
 /// (bin centres in the header: |b| in sigma, phi in units of pi).
 fn write_histograms(dir: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
@@ -268,12 +271,7 @@ fn write_histograms(dir: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
     let Some(first) = all.first() else {
         return Ok(());
     };
-    let tables: [(
-        &str,
-        usize,
-        f64,
-        fn(&crate::analysis::run::Window) -> &Vec<f64>,
-    ); 2] = [
+    let tables: [(&str, usize, f64, Pick); 2] = [
         ("p_b.csv", B_BINS, 0.5, |w| &w.stats.p_b),
         ("p_phi.csv", PHI_BINS, 1.0, |w| &w.stats.p_phi),
     ];
