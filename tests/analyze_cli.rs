@@ -4,9 +4,9 @@
 use crate::util::{repo, theory};
 use gran_node::engine::Control;
 use gran_node::engine::md::Md;
+use gran_node::protocol::Kind;
 use gran_node::protocol::keys::{Id, RunKey};
 use gran_node::protocol::stream::{RunStream, Sink};
-use gran_node::protocol::{Kind, RunStart};
 use gran_node::record::Recorder;
 use std::collections::BTreeMap;
 
@@ -39,20 +39,7 @@ fn the_stable_box_summary_matches_theory() {
             engine: Id::new("engine", "md").expect("id"),
             run: k,
         };
-        let start = RunStart {
-            scene: scene.name.clone(),
-            engine: "md".into(),
-            run: k,
-            seed: scene.run_seed(k),
-            particles: scene.particles as u32,
-            box_side: scene.box_side,
-            restitution: scene.restitution,
-            snapshot_every: scene.snapshot_every,
-            collision_window: scene.collision_window,
-            record_probability: 1.0,
-            software: "test".into(),
-            meta_json: "{}".into(),
-        };
+        let start = gran_node::node::publish::run_start(&scene, "md", k);
         let mut stream = RunStream::new(ToFile { rec: &mut rec, run }, &start, 1).expect("stream");
         let r = Md::new(scene.md_params(k)).expect("md").run(&mut stream);
         stream

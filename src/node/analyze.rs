@@ -48,21 +48,12 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
 
 /// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
 fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
-    use crate::protocol::keys::{self, Id};
     use std::time::{Duration, Instant};
     use zenoh::Wait;
     let stop = super::signal::Stop::install();
     let session = a.transport.open(crate::transport::Mode::Client)?;
-    let sub = session
-        .declare_subscriber(&a.key)
-        .with(zenoh::handlers::FifoChannel::new(32))
-        .wait()
-        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", a.key))?;
-    let me = Id::new("id", &format!("analyze-{}", std::process::id()))?;
-    let _token = session
-        .liveliness()
-        .declare_token(keys::alive(&Id::new("role", "analyze")?, &me))
-        .wait();
+    let listener = super::listen(&session, &a.key, "analyze")?;
+    let sub = &listener.sub;
     let mut an = Analyzer::default();
     let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
     while !stop.requested() {

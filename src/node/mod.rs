@@ -8,7 +8,7 @@ mod bench_bus;
 pub mod files;
 pub mod md;
 mod progress;
-mod publish;
+pub mod publish;
 mod queue;
 pub mod record;
 pub mod replay;
@@ -126,4 +126,31 @@ pub fn open_recording(path: &Path) -> anyhow::Result<std::fs::File> {
     let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     crate::record::check_magic(&f).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
     std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))
+}
+
+/// A node's lossless subscription: a FIFO of at most 32 messages (each at most 8 MiB), so
+/// a slow node back-pressures the publishers instead of growing; plus the node's
+/// liveliness token `gran/alive/<role>/<role>-<pid>` (kept alive with the returned value).
+pub struct Listener {
+    /// The subscription.
+    pub sub: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    _token: Option<zenoh::liveliness::LivelinessToken>,
+}
+
+/// Subscribes `role` to `key` and announces it.
+pub fn listen(session: &zenoh::Session, key: &str, role: &str) -> anyhow::Result<Listener> {
+    use crate::protocol::keys::{self, Id};
+    use zenoh::Wait;
+    let sub = session
+        .declare_subscriber(key)
+        .with(zenoh::handlers::FifoChannel::new(32))
+        .wait()
+        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
+    let me = Id::new("id", &format!("{role}-{}", std::process::id()))?;
+    let token = session
+        .liveliness()
+        .declare_token(keys::alive(&Id::new("role", role)?, &me))
+        .wait()
+        .ok();
+    Ok(Listener { sub, _token: token })
 }

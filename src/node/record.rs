@@ -6,7 +6,7 @@
 //! end reports per run whether every message arrived.
 
 use super::signal::Stop;
-use crate::protocol::keys::{self, Id, RunKey};
+use crate::protocol::keys::{self, RunKey};
 use crate::protocol::stream::Audit;
 use crate::protocol::{self, Kind};
 use crate::record::Recorder;
@@ -53,18 +53,8 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let mut rec = Recorder::new(BufWriter::new(file), &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
     let session = a.transport.open(Mode::Client)?;
-    // At most 32 messages of at most 8 MiB wait here; a full queue back-pressures the
-    // publishers (lossless) instead of growing.
-    let sub = session
-        .declare_subscriber(&a.key)
-        .with(zenoh::handlers::FifoChannel::new(32))
-        .wait()
-        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", a.key))?;
-    let me = Id::new("id", &format!("record-{}", std::process::id()))?;
-    let _token = session
-        .liveliness()
-        .declare_token(keys::alive(&Id::new("role", "record")?, &me))
-        .wait();
+    let listener = super::listen(&session, &a.key, "record")?;
+    let sub = &listener.sub;
     eprintln!(
         "gran-node record: recording {} into {}",
         a.key,
