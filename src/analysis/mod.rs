@@ -26,15 +26,28 @@ pub struct Analyzer {
 impl Analyzer {
     /// Takes one message received on `key` (analysis keys are never ingested as data).
     pub fn add(&mut self, key: &str, bytes: &[u8]) {
+        if RunKey::parse_data(key).is_none() {
+            return;
+        }
+        match protocol::decode(bytes) {
+            Ok((h, b)) => self.add_decoded(key, &h, &b, bytes),
+            Err(_) => self.rejected += 1,
+        }
+    }
+
+    /// Takes one message already decoded (`bytes` is its encoded form, for the audit).
+    pub fn add_decoded(
+        &mut self,
+        key: &str,
+        h: &protocol::Header,
+        b: &protocol::Body,
+        bytes: &[u8],
+    ) {
         let Some((rk, _)) = RunKey::parse_data(key) else {
             return;
         };
-        match protocol::decode(bytes) {
-            Ok((h, b)) if h.kind != Kind::Status => {
-                self.runs.entry(rk).or_default().add(&h, &b, bytes)
-            }
-            Ok(_) => {}
-            Err(_) => self.rejected += 1,
+        if h.kind != Kind::Status {
+            self.runs.entry(rk).or_default().add(h, b, bytes);
         }
     }
 

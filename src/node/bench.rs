@@ -35,6 +35,10 @@ pub struct BenchArgs {
     /// and replay throughput) on run 0 of the first scene.
     #[arg(long)]
     bus: bool,
+    /// Instead: time the analysis of this recording (collision records/s and snapshot
+    /// particle rows/s), to compare with the time the engine took to produce it.
+    #[arg(long, value_name = "FILE")]
+    analyze: Option<PathBuf>,
     /// Append the result rows to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
@@ -77,6 +81,9 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     if a.bus {
         super::bench_bus::run(&a.scenes[0])?;
         return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(f) = &a.analyze {
+        return bench_analyze(f);
     }
     let mut rows = Vec::new();
     for path in &a.scenes {
@@ -187,4 +194,41 @@ fn append_csv(path: &PathBuf, rows: &[BenchRow]) -> std::io::Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// Times reading and analysing a recording.
+fn bench_analyze(path: &std::path::Path) -> anyhow::Result<ExitCode> {
+    use crate::protocol::{self, Body};
+    let cpu = ProcessTime::now();
+    let wall = Instant::now();
+    let f = super::open_recording(path)?;
+    let mut an = crate::analysis::Analyzer::default();
+    let (mut records, mut rows, mut bytes) = (0u64, 0u64, 0u64);
+    for m in crate::record::read(std::io::BufReader::new(f)) {
+        let m = m.with_context(|| path.display().to_string())?;
+        bytes += m.data.len() as u64;
+        let Ok((h, b)) = protocol::decode(&m.data) else {
+            continue;
+        };
+        match &b {
+            Body::CollisionBatch(c) => records += c.count() as u64,
+            Body::Snapshot(s) => rows += s.count() as u64,
+            _ => {}
+        }
+        an.add_decoded(&m.key, &h, &b, &m.data);
+    }
+    let groups = an.groups();
+    for ((scene, engine), runs) in &groups {
+        let _ = crate::analysis::summary::summary(scene, engine, runs);
+    }
+    let (c, w) = (cpu.elapsed().as_secs_f64(), wall.elapsed().as_secs_f64());
+    println!(
+        "analyzed {}: {:.0} MB, {records} collision records, {rows} snapshot rows in {c:.2} CPU-s \
+         ({w:.2} s wall): {:.2} M records/s, {:.2} M rows/s",
+        path.display(),
+        bytes as f64 / 1e6,
+        records as f64 / c / 1e6,
+        rows as f64 / c / 1e6
+    );
+    Ok(ExitCode::SUCCESS)
 }
