@@ -1,11 +1,13 @@
 //! The bus under faults and bad input, with real processes: killed recorder, garbage
 //! messages, damaged files, a slow or stalled subscriber, a vanished recorder.
 
-use crate::procs::{bin, client, engine, finish, read_all, recorder, router, scene_file};
+use crate::procs::{
+    bin, client, engine, finish, read_all, recorder, router, scene_file, wait_complete,
+};
 use gran_node::protocol;
 use gran_node::protocol::keys::RunKey;
 use gran_node::protocol::stream::Audit;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[test]
 fn a_killed_recorder_leaves_a_recoverable_file() {
@@ -122,15 +124,30 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
     let session = client(&ep);
     let received = Arc::new(AtomicU64::new(0));
     let audit = Arc::new(Mutex::new(Audit::default()));
-    let (r, a) = (received.clone(), audit.clone());
+    // When each message was consumed, and when the run end was sent (its header's clock).
+    let consumed = Arc::new(Mutex::new(Vec::<u64>::new()));
+    let end_sent = Arc::new(AtomicU64::new(u64::MAX));
+    let (r, a, c, e, ack) = (
+        received.clone(),
+        audit.clone(),
+        consumed.clone(),
+        end_sent.clone(),
+        session.clone(),
+    );
     let _sub = session
         .declare_subscriber("gran/data/heavy/**")
         .callback(move |s| {
             std::thread::sleep(Duration::from_millis(50));
+            let key = s.key_expr().as_str().to_string();
             let bytes = s.payload().to_bytes().into_owned();
             if let Ok((h, b)) = protocol::decode(&bytes) {
                 a.lock().expect("audit").add(&h, &b, &bytes);
+                if h.kind == protocol::Kind::RunEnd {
+                    e.store(h.wall_ns, Ordering::SeqCst);
+                    acknowledge(&ack, &key, "slow");
+                }
             }
+            c.lock().expect("times").push(now_ns());
             r.fetch_add(1, Ordering::SeqCst);
         })
         .wait()
@@ -140,26 +157,36 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
         .declare_token("gran/alive/slow/test")
         .wait()
         .expect("token");
-    let md = engine(&ep, scene.to_str().expect("utf-8"), "slow");
+    // A 1 MiB publishing queue: the engine may run only that far ahead of the subscriber.
+    let md = crate::procs::spawn(&[
+        "md",
+        "--connect",
+        &ep,
+        "--scene",
+        scene.to_str().expect("utf-8"),
+        "--wait-for",
+        "slow",
+        "--queue-mib",
+        "1",
+    ]);
     assert!(finish(md, Duration::from_secs(120)).status.success());
-    let at_publisher_exit = received.load(Ordering::SeqCst);
-    let end = Instant::now() + Duration::from_secs(60);
-    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    audit
-        .lock()
-        .expect("audit")
-        .verdict()
-        .expect("every message arrived");
+    // The engine exits only after the acknowledgement, so everything has arrived now.
+    wait_complete(&audit, Duration::from_secs(5), "every message arrived");
     let total = received.load(Ordering::SeqCst);
-    eprintln!("slow subscriber: {at_publisher_exit} of {total} consumed when the publisher exited");
-    // Without back-pressure the engine (0.5 s of work) would finish while the subscriber
-    // (50 ms a message) had seen about 10; with it, it cannot run ahead by more than
-    // what the transport buffers hold.
+    let sent = end_sent.load(Ordering::SeqCst);
+    let at_publisher_exit = consumed
+        .lock()
+        .expect("times")
+        .iter()
+        .filter(|&&t| t < sent)
+        .count() as u64;
+    eprintln!("slow subscriber: {at_publisher_exit} of {total} consumed when the run end was sent");
+    // Without back-pressure the engine (0.5 s of work) would send its run end while the
+    // subscriber (50 ms a message) had consumed about 10; with it, it cannot run ahead by
+    // more than the 1 MiB queue and the transport buffers.
     assert!(
         at_publisher_exit * 2 >= total,
-        "publisher finished when only {at_publisher_exit} of {total} messages were consumed"
+        "the run end was sent when only {at_publisher_exit} of {total} messages were consumed"
     );
 }
 
@@ -175,15 +202,20 @@ fn a_subscriber_stalled_for_seven_seconds_loses_nothing() {
     let a = audit.clone();
     let stalled = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let st = stalled.clone();
+    let ack = session.clone();
     let _sub = session
         .declare_subscriber("gran/data/demo/**")
         .callback(move |s| {
             if !st.swap(true, std::sync::atomic::Ordering::SeqCst) {
                 std::thread::sleep(Duration::from_secs(7));
             }
+            let key = s.key_expr().as_str().to_string();
             let bytes = s.payload().to_bytes().into_owned();
             if let Ok((h, b)) = protocol::decode(&bytes) {
                 a.lock().expect("audit").add(&h, &b, &bytes);
+                if h.kind == protocol::Kind::RunEnd {
+                    acknowledge(&ack, &key, "stall");
+                }
             }
         })
         .wait()
@@ -200,15 +232,11 @@ fn a_subscriber_stalled_for_seven_seconds_loses_nothing() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let end = Instant::now() + Duration::from_secs(30);
-    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    audit
-        .lock()
-        .expect("audit")
-        .verdict()
-        .expect("nothing lost across a 7 s stall");
+    wait_complete(
+        &audit,
+        Duration::from_secs(30),
+        "nothing lost across a 7 s stall",
+    );
 }
 
 #[test]
@@ -225,4 +253,17 @@ fn an_engine_stops_when_the_recorder_it_waits_for_goes_away() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("record node went away mid-run"), "{err}");
+}
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// What a waited-for node does at a run's end: acknowledge it (from another thread, so
+/// the subscriber callback never waits on a put).
+fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
+    let (s, k, r) = (session.clone(), key.to_string(), role.to_string());
+    std::thread::spawn(move || gran_node::node::acknowledge(&s, &k, &r));
 }

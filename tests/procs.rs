@@ -128,3 +128,15 @@ pub fn recorder(ep: &str, file: &str, extra: &[&str]) -> Proc {
 pub fn engine(ep: &str, scene: &str, role: &str) -> Proc {
     spawn(&["md", "--connect", ep, "--scene", scene, "--wait-for", role])
 }
+
+/// Waits (at most `limit`) until `audit` says its run arrived complete; panics with
+/// `what` and the audit's verdict otherwise.
+pub fn wait_complete(audit: &std::sync::Mutex<Audit>, limit: Duration, what: &str) {
+    let end = Instant::now() + limit;
+    while audit.lock().expect("audit").verdict().is_err() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    if let Err(e) = audit.lock().expect("audit").verdict() {
+        panic!("{what}: {e}");
+    }
+}

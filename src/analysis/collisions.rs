@@ -181,7 +181,9 @@ mod tests {
         assert!(s.b_chi2 < 43.8, "b chi2 {}", s.b_chi2);
         // Eq. (g): relative SE sqrt((ln K + 1.2)/(pi K)) = 0.46 % (theory.md §3); 4 SE.
         assert!((s.g_contact / g0 - 1.0).abs() < 0.0185, "g {}", s.g_contact);
-        // P(phi) near its analytic values at 90 and 180 degrees (bin averages).
+        // P(phi) in the bin [90, 95) degrees: ~5900 collisions there, SE 1.3 % of 0.34
+        // = 0.0045 per rad, and the bin average sits ~0.005 above P_el(90 deg) = 0.3376
+        // (slope 0.116 per rad over half a bin); 0.02 is that offset plus 3 SE.
         assert!(
             (s.p_phi[PHI_BINS / 2] - 0.3376).abs() < 0.02,
             "{:?}",
@@ -201,6 +203,8 @@ mod tests {
             }
         }
         let (a, h) = (all.finish(1000.0, 0.05, dt), half.finish(1000.0, 0.05, dt));
+        // The half sample's Eq. (g) deviates from the full one by about its own relative SE,
+        // sqrt((ln K + 1.2)/(pi K)) = 1.3 % for K = 20000 (theory.md §3); 5 % is ~4 SE.
         assert!(
             (h.g_contact / a.g_contact - 1.0).abs() < 0.05,
             "{} vs {}",

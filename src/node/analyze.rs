@@ -64,19 +64,15 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
             last = Some(Instant::now());
             if key.ends_with("/run_end") {
                 ended += 1;
+                super::acknowledge(&session, &key, "analyze");
                 publish_summaries(&session, &an);
             } else if key.ends_with("/snapshot") && shown.elapsed() >= Duration::from_secs(1) {
                 status_lines(&an);
                 shown = Instant::now();
             }
         }
-        if a.runs.is_some_and(|n| ended >= n) {
+        if super::listening_done(a.runs, a.idle, ended, last) {
             break;
-        }
-        if let (Some(idle), Some(t)) = (a.idle, last) {
-            if t.elapsed().as_secs_f64() >= idle {
-                break;
-            }
         }
     }
     session.close().wait().ok();
@@ -171,10 +167,14 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     (m, (var / n).sqrt())
 }
 
+/// A buffered output file, its creation error naming the path.
+fn csv(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    Ok(std::io::BufWriter::new(f))
+}
+
 fn write_timeseries(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = csv(path)?;
     writeln!(
         f,
         "tau,temperature,temperature_err,a2,a2_err,delta_over_el,n_max,delta_u_over_el,runs"
@@ -217,9 +217,7 @@ fn write_timeseries(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
 }
 
 fn write_collisional(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
+    let mut f = csv(path)?;
     writeln!(
         f,
         "tau,g_contact,g_contact_err,gamma,gamma_err,phi_mean_over_pi,phi_mean_over_pi_err,b_chi2,runs"
@@ -268,9 +266,7 @@ fn write_histograms(dir: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
     ];
     for (name, bins, top, pick) in tables {
         let path = dir.join(name);
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
+        let mut f = csv(&path)?;
         let head: Vec<String> = (0..bins)
             .map(|k| format!("{}", (k as f64 + 0.5) * top / bins as f64))
             .collect();

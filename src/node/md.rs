@@ -32,6 +32,10 @@ pub struct MdArgs {
     /// Before the first run, wait for these roles to be up (e.g. record,analyze).
     #[arg(long, value_delimiter = ',', value_name = "ROLES")]
     wait_for: Vec<String>,
+    /// Encoded messages that may wait for the publishing thread, in MiB: the engine runs
+    /// at most this far ahead of a slow subscriber, then it is slowed.
+    #[arg(long, default_value_t = 64, value_name = "MIB")]
+    queue_mib: usize,
     #[command(flatten)]
     transport: TransportArgs,
 }
@@ -145,7 +149,9 @@ pub fn main(a: &MdArgs) -> anyhow::Result<ExitCode> {
                 scene,
                 k,
                 a.out.as_deref(),
-                session.as_ref().map(|s| (s, watch.clone())),
+                session
+                    .as_ref()
+                    .map(|s| (s, watch.clone(), a.queue_mib << 20)),
             )? {
                 code = ExitCode::from(EXIT_COLLAPSE);
             }
@@ -162,7 +168,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    bus: Option<(&zenoh::Session, Option<super::Watch>)>,
+    bus: Option<(&zenoh::Session, Option<super::Watch>, usize)>,
 ) -> anyhow::Result<bool> {
     let p = scene.md_params(k);
     let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
@@ -176,8 +182,8 @@ fn run_one(
     };
     let report = match bus {
         None => md.run(&mut c),
-        Some((s, watch)) => {
-            let mut stream = publish::stream(s, scene, "md", k, watch)?;
+        Some((s, watch, queue)) => {
+            let mut stream = publish::stream(s, scene, "md", k, watch, queue)?;
             let report = md.run(&mut Both(&mut c, &mut stream));
             let (code, diag) = outcome_code(&report.outcome);
             let sink =

@@ -65,6 +65,14 @@ pub struct Watch {
 }
 
 impl Watch {
+    /// The watched roles.
+    pub fn roles(&self) -> Vec<String> {
+        self.up
+            .lock()
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default()
+    }
+
     /// The first watched role with no token left, if any.
     pub fn gone(&self) -> Option<String> {
         let up = self.up.lock().ok()?;
@@ -153,4 +161,34 @@ pub fn listen(session: &zenoh::Session, key: &str, role: &str) -> anyhow::Result
         .wait()
         .ok();
     Ok(Listener { sub, _token: token })
+}
+
+/// When a listening node (recorder, live analyzer) stops: after `runs` run ends, or
+/// `idle` seconds without a message once one has arrived (either may be unset).
+pub fn listening_done(
+    runs: Option<u32>,
+    idle: Option<f64>,
+    ended: u32,
+    last: Option<std::time::Instant>,
+) -> bool {
+    runs.is_some_and(|n| ended >= n)
+        || matches!((idle, last), (Some(i), Some(t)) if t.elapsed().as_secs_f64() >= i)
+}
+
+/// Acknowledges the end of the run whose `run_end` arrived on `key`, as node `role`.
+pub fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
+    use crate::protocol::keys::{Id, RunKey};
+    use zenoh::Wait;
+    let Some((rk, _)) = RunKey::parse_data(key) else {
+        return;
+    };
+    let (Ok(r), Ok(id)) = (
+        Id::new("role", role),
+        Id::new("id", &format!("{role}-{}", std::process::id())),
+    ) else {
+        return;
+    };
+    if let Err(e) = session.put(rk.ack(&r, &id), Vec::<u8>::new()).wait() {
+        eprintln!("gran-node {role}: acknowledging {key}: {e}");
+    }
 }

@@ -14,13 +14,10 @@ use anyhow::Context;
 use std::sync::{Arc, Mutex};
 use zenoh::Wait;
 
-/// Bytes of encoded messages that may wait for the publishing thread.
-const QUEUE_BYTES: usize = 64 << 20;
-
 type Outgoing = (String, Kind, Vec<u8>);
 
 /// Publishes a run's messages from its own thread (the engine only waits when more
-/// than [`QUEUE_BYTES`] are queued); keeps the run's queryable and token alive.
+/// than the queue budget is queued); keeps the run's queryable and token alive.
 pub struct BusSink {
     queue: Arc<ByteQueue<Outgoing>>,
     worker: Option<std::thread::JoinHandle<()>>,
@@ -29,6 +26,9 @@ pub struct BusSink {
     _meta: zenoh::query::Queryable<()>,
     _token: zenoh::liveliness::LivelinessToken,
     watch: Option<super::Watch>,
+    /// Roles that acknowledged this run's end (filled by the ack subscriber).
+    acked: Arc<Mutex<std::collections::BTreeSet<String>>>,
+    _acks: Option<zenoh::pubsub::Subscriber<()>>,
     /// First publishing error, if any (the run stops on it).
     pub error: Option<anyhow::Error>,
 }
@@ -62,7 +62,42 @@ impl BusSink {
         if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
             self.error.get_or_insert(e);
         }
+        if self.error.is_none() {
+            if let Err(e) = self.wait_for_acks() {
+                self.error = Some(e);
+            }
+        }
         self.error.map_or(Ok(()), Err)
+    }
+
+    /// A put returns once Zenoh has queued the message, not once it arrived: before the
+    /// session may close, every `--wait-for` role must acknowledge the run's end.
+    fn wait_for_acks(&self) -> anyhow::Result<()> {
+        let Some(watch) = &self.watch else {
+            return Ok(());
+        };
+        let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        loop {
+            let acked = self.acked.lock().map(|a| a.clone()).unwrap_or_default();
+            let waiting: Vec<String> = watch
+                .roles()
+                .into_iter()
+                .filter(|r| !acked.contains(r))
+                .collect();
+            if waiting.is_empty() {
+                return Ok(());
+            }
+            if let Some(gone) = watch.gone() {
+                anyhow::bail!("the {gone} node went away before acknowledging the end of the run");
+            }
+            if std::time::Instant::now() > end {
+                anyhow::bail!(
+                    "no acknowledgement of the run's end from {} within 120 s",
+                    waiting.join(", ")
+                );
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
     }
 }
 
@@ -117,6 +152,7 @@ pub fn stream(
     engine: &str,
     k: u32,
     watch: Option<super::Watch>,
+    queue_bytes: usize,
 ) -> anyhow::Result<RunStream<BusSink>> {
     let run = RunKey {
         scene: Id::new("scene", &scene.name)?,
@@ -153,7 +189,28 @@ pub fn stream(
         .wait()
         .map_err(|e| anyhow::anyhow!("declaring {token_key}: {e}"))?;
     let producer = crate::config::splitmix64(u64::from(std::process::id()) ^ u64::from(k) << 32);
-    let queue = Arc::new(ByteQueue::new(QUEUE_BYTES));
+    let acked = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
+    let acks = match &watch {
+        None => None,
+        Some(_) => {
+            let a = acked.clone();
+            let key = run.acks();
+            let sub = session
+                .declare_subscriber(&key)
+                .callback(move |s| {
+                    // gran/ack/<scene>/<engine>/<run>/<role>/<id>
+                    if let Some(role) = s.key_expr().as_str().rsplit('/').nth(1) {
+                        if let Ok(mut set) = a.lock() {
+                            set.insert(role.to_string());
+                        }
+                    }
+                })
+                .wait()
+                .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
+            Some(sub)
+        }
+    };
+    let queue = Arc::new(ByteQueue::new(queue_bytes));
     let failed = Arc::new(Mutex::new(None));
     let worker = Some(publisher(session.clone(), queue.clone(), failed.clone()));
     let sink = BusSink {
@@ -164,6 +221,8 @@ pub fn stream(
         _meta: meta,
         _token: token,
         watch,
+        acked,
+        _acks: acks,
         error: None,
     };
     RunStream::new(sink, &start, producer).context("encoding the run start")

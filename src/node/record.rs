@@ -97,7 +97,10 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
                             }
                         }
                         audits.entry(rk).or_default().add(&h, &b, &bytes);
-                        ended += u32::from(h.kind == Kind::RunEnd);
+                        if h.kind == Kind::RunEnd {
+                            ended += 1;
+                            super::acknowledge(&session, &key, "record");
+                        }
                     }
                     Err(e) => {
                         rejected += 1;
@@ -111,13 +114,8 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
                 .with_context(|| format!("writing {}", a.output.display()))?;
             last_flush = Instant::now();
         }
-        if a.runs.is_some_and(|n| ended >= n) {
+        if super::listening_done(a.runs, a.idle, ended, last_msg) {
             break;
-        }
-        if let (Some(idle), Some(t)) = (a.idle, last_msg) {
-            if t.elapsed().as_secs_f64() >= idle {
-                break;
-            }
         }
     }
     let (messages, bytes) = (rec.messages, rec.bytes);

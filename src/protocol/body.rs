@@ -22,7 +22,7 @@ pub struct RunStart {
     pub scene: String,
     /// Engine name (`md` or `dsmc`).
     pub engine: String,
-    /// Replica index and its seed.
+    /// Replica index.
     pub run: u32,
     /// Seed of this run.
     pub seed: u64,

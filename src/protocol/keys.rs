@@ -7,6 +7,7 @@
 //! | `gran/data/<scene>/<engine>/<run>/<kind>` | a [`super::Kind`] message | engines | recorder, analyzer |
 //! | `gran/meta/<scene>/<engine>/<run>` | [`super::RunStart`] (queryable) | engines | late joiners |
 //! | `gran/alive/<role>/<id>` | liveliness token | every node | every node |
+//! | `gran/ack/<scene>/<engine>/<run>/<role>/<id>` | empty: "run end received" | recorder, analyzer | the engine (closes only after its `--wait-for` roles acked) |
 //! | `gran/analysis/<scene>/<engine>/<what>` | analysis results | analyzer | recorder (never re-ingested as data) |
 //!
 //! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces.
@@ -102,6 +103,19 @@ impl RunKey {
     /// Key of this run's metadata queryable.
     pub fn meta(&self) -> String {
         format!("gran/meta/{}/{}/{}", self.scene, self.engine, self.run)
+    }
+
+    /// Key on which node `id` of `role` acknowledges having received this run's end.
+    pub fn ack(&self, role: &Id, id: &Id) -> String {
+        format!(
+            "gran/ack/{}/{}/{}/{role}/{id}",
+            self.scene, self.engine, self.run
+        )
+    }
+
+    /// Key expression matching every acknowledgement of this run.
+    pub fn acks(&self) -> String {
+        format!("gran/ack/{}/{}/{}/*/*", self.scene, self.engine, self.run)
     }
 
     /// Parses a data key back into its run and kind.
