@@ -2,7 +2,8 @@
 //! messages, damaged files, a slow or stalled subscriber, a vanished recorder.
 
 use crate::procs::{
-    bin, client, engine, finish, read_all, recorder, router, scene_file, wait_complete,
+    bin, client, engine, finish, free_port, read_all, recorder, router, router_with, scene_file,
+    wait_complete,
 };
 use gran_node::protocol;
 use gran_node::protocol::keys::RunKey;
@@ -117,15 +118,23 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
     use std::sync::atomic::{AtomicU64, Ordering};
     use std::sync::{Arc, Mutex};
     use zenoh::Wait;
-    let (_router, ep) = router();
+    // Kernel autotuning lets each loopback socket buffer grow to megabytes, so on every
+    // hop (engine -> router -> subscriber) the test pins both socket buffers to 64 KiB:
+    // then what may be in flight is bounded and known (see the assertion).
+    let ep = format!(
+        "tcp/127.0.0.1:{}#so_sndbuf=65536;so_rcvbuf=65536",
+        free_port()
+    );
+    let (_router, ep) = router_with(&ep);
     let dir = tempfile::tempdir().expect("tempdir");
-    // About 85 messages of 0.3 to 0.5 MB: far more than the transport buffers hold.
+    // About 125 messages of 0.3 to 0.5 MB: far more than the transport buffers hold.
     let scene = scene_file(dir.path(), "heavy", 20.0, 0.5);
     let session = client(&ep);
     let received = Arc::new(AtomicU64::new(0));
     let audit = Arc::new(Mutex::new(Audit::default()));
-    // When each message was consumed, and when the run end was sent (its header's clock).
-    let consumed = Arc::new(Mutex::new(Vec::<u64>::new()));
+    // When each message was consumed (and its size), and when the run end was sent (its
+    // header's clock).
+    let consumed = Arc::new(Mutex::new(Vec::<(u64, usize)>::new()));
     let end_sent = Arc::new(AtomicU64::new(u64::MAX));
     let (r, a, c, e, ack) = (
         received.clone(),
@@ -147,7 +156,7 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
                     acknowledge(&ack, &key, "slow");
                 }
             }
-            c.lock().expect("times").push(now_ns());
+            c.lock().expect("times").push((now_ns(), bytes.len()));
             r.fetch_add(1, Ordering::SeqCst);
         })
         .wait()
@@ -174,19 +183,29 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
     wait_complete(&audit, Duration::from_secs(5), "every message arrived");
     let total = received.load(Ordering::SeqCst);
     let sent = end_sent.load(Ordering::SeqCst);
-    let at_publisher_exit = consumed
-        .lock()
-        .expect("times")
+    let times = consumed.lock().expect("times");
+    let late: Vec<usize> = times
         .iter()
-        .filter(|&&t| t < sent)
-        .count() as u64;
-    eprintln!("slow subscriber: {at_publisher_exit} of {total} consumed when the run end was sent");
+        .filter(|&&(t, _)| t >= sent)
+        .map(|&(_, n)| n)
+        .collect();
+    let ahead: usize = late.iter().sum();
+    eprintln!(
+        "slow subscriber: {} of {total} messages ({:.2} MB) not yet consumed when the run end \
+         was sent",
+        late.len(),
+        ahead as f64 / 1e6
+    );
     // Without back-pressure the engine (0.5 s of work) would send its run end while the
-    // subscriber (50 ms a message) had consumed about 10; with it, it cannot run ahead by
-    // more than the 1 MiB queue and the transport buffers.
+    // subscriber (50 ms a message) had consumed about 10 of the 125 (~40 MB ahead). With
+    // it, the engine can be ahead by at most: its 1 MiB queue, the message being encoded,
+    // Zenoh's batch queues (2 x 64 KiB per priority, engine and router), six 64 KiB socket
+    // buffers (the kernel doubles them), the message the router is forwarding and the one
+    // the subscriber is reassembling: about 3.5 MB. Allow 6 MB.
     assert!(
-        at_publisher_exit * 2 >= total,
-        "the run end was sent when only {at_publisher_exit} of {total} messages were consumed"
+        ahead <= 6_000_000,
+        "the run end was sent with {ahead} bytes ({} messages) not yet consumed",
+        late.len()
     );
 }
 

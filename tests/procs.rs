@@ -34,15 +34,19 @@ pub fn free_port() -> u16 {
 
 /// A router on a fresh loopback port; returns it and its endpoint.
 pub fn router() -> (Proc, String) {
-    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    router_with(&format!("tcp/127.0.0.1:{}", free_port()))
+}
+
+/// A router listening on `ep` (which may carry link options after `#`).
+pub fn router_with(ep: &str) -> (Proc, String) {
     let child = bin()
-        .args(["router", "--listen", &ep])
+        .args(["router", "--listen", ep])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("router");
     std::thread::sleep(Duration::from_millis(500));
-    (Proc(child), ep)
+    (Proc(child), ep.to_string())
 }
 
 pub fn spawn(args: &[&str]) -> Proc {
