@@ -22,6 +22,7 @@ pub mod analysis;
 pub mod cli;
 pub mod config;
 pub mod engine;
+pub mod figures;
 pub mod node;
 pub mod protocol;
 pub mod record;

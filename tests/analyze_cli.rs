@@ -105,6 +105,7 @@ fn the_stable_box_summary_matches_theory() {
             assert!((v - 2.0).abs() < 6.0 * 0.028, "P(b) bin {v} in {line}");
         }
     }
+    crate::util::assert_figures(&out.join("small-hcs/md"));
     let ts = std::fs::read_to_string(out.join("small-hcs/md/timeseries.csv")).expect("csv");
     assert_eq!(
         ts.lines().count(),

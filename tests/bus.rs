@@ -171,7 +171,16 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
         keys.iter().any(|k| k == "gran/analysis/demo/md/summary"),
         "{keys:?}"
     );
-    for f in ["summary.json", "timeseries.csv", "collisional.csv"] {
+    for f in [
+        "summary.json",
+        "timeseries.csv",
+        "collisional.csv",
+        "runs.csv",
+        "p_b.csv",
+        "p_phi.csv",
+        "fig1_energy.svg",
+        "fig6_g_contact.svg",
+    ] {
         let a = std::fs::read_to_string(live_out.join("demo/md").join(f)).expect("live output");
         let b = std::fs::read_to_string(rec_out.join("demo/md").join(f)).expect("recording output");
         assert_eq!(a, b, "{f} differs between live and recorded analysis");

@@ -114,3 +114,32 @@ pub fn slope(x: &[f64], y: &[f64]) -> f64 {
     let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
     sxy / sxx
 }
+
+/// The paper's nine figures (ten files: Fig. 2 has two panels) are in `dir` as SVG
+/// with drawn curves and as 900 x 600 PNG.
+pub fn assert_figures(dir: &std::path::Path) {
+    for stem in [
+        "fig1_energy",
+        "fig2a_a2_early",
+        "fig2b_a2",
+        "fig3_delta",
+        "fig4_n_max",
+        "fig5_delta_u",
+        "fig6_g_contact",
+        "fig7_gamma",
+        "fig8_p_phi",
+        "fig9_phi_mean",
+    ] {
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg")))
+            .unwrap_or_else(|e| panic!("{stem}.svg: {e}"));
+        assert!(
+            svg.starts_with("<svg") && (svg.contains("<polyline") || svg.contains("<path")),
+            "{stem}.svg has no curve"
+        );
+        let png = std::fs::read(dir.join(format!("{stem}.png")))
+            .unwrap_or_else(|e| panic!("{stem}.png: {e}"));
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is not a PNG");
+        let dim = |at: usize| u32::from_be_bytes(png[at..at + 4].try_into().expect("4 bytes"));
+        assert_eq!((dim(16), dim(20)), (900, 600), "{stem}.png size");
+    }
+}

@@ -6,9 +6,11 @@
 //! numbers and outputs come with the rest of the analyze issue.)
 
 pub mod collisions;
+pub mod derived;
 pub mod fields;
 pub mod run;
 pub mod summary;
+pub mod table;
 
 use crate::protocol::keys::RunKey;
 use crate::protocol::{self, Kind};

@@ -55,6 +55,8 @@ pub struct RunAnalysis {
     pending: Vec<(Header, crate::protocol::Snapshot)>,
     /// Sequence audit of the run's data messages.
     pub audit: Audit,
+    /// The sender's clock (ns since the epoch) on the newest message.
+    pub last_sent_ns: u64,
 }
 
 impl RunAnalysis {
@@ -71,6 +73,7 @@ impl RunAnalysis {
     /// Takes one decoded message of this run.
     pub fn add(&mut self, h: &Header, b: &Body, raw: &[u8]) {
         self.audit.add(h, b, raw);
+        self.last_sent_ns = self.last_sent_ns.max(h.wall_ns);
         match b {
             Body::RunStart(s) => {
                 self.start = Some(s.clone());

@@ -5,12 +5,10 @@
 //! errors), `collisional.csv` (per window) and `summary.json`.
 
 use crate::analysis::Analyzer;
-use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::record;
-use anyhow::Context;
-use std::io::{BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::io::BufReader;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `gran-node analyze`.
@@ -30,7 +28,13 @@ pub struct AnalyzeArgs {
     idle: Option<f64>,
     #[command(flatten)]
     transport: crate::transport::TransportArgs,
-    /// Output folder: DIR/<scene>/<engine>/{timeseries.csv, collisional.csv, summary.json}.
+    /// Live: also rewrite the outputs and figures every this many seconds (they are
+    /// always rewritten at each run end and at exit).
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    every: Option<f64>,
+    /// Output folder: DIR/<scene>/<engine>/{timeseries.csv, collisional.csv, summary.json,
+    /// runs.csv, p_b.csv, p_phi.csv, fig*.svg, fig*.png}; overlays of all groups in
+    /// DIR/figures/.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
 }
@@ -42,7 +46,7 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         recordings(&a.input)?
     };
-    write_outputs(&an, &a.out)?;
+    super::outputs::write_all(&an, &a.out, true)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -56,6 +60,7 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     let sub = &listener.sub;
     let mut an = Analyzer::default();
     let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
+    let mut written = Instant::now();
     while !stop.requested() {
         if let Some(s) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
             let key = s.key_expr().as_str().to_string();
@@ -66,10 +71,18 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
                 ended += 1;
                 super::acknowledge(&session, &key, "analyze");
                 publish_summaries(&session, &an);
+                super::outputs::write_all(&an, &a.out, false)?;
+                written = Instant::now();
             } else if key.ends_with("/snapshot") && shown.elapsed() >= Duration::from_secs(1) {
                 status_lines(&an);
                 shown = Instant::now();
             }
+        }
+        if a.every
+            .is_some_and(|e| written.elapsed().as_secs_f64() >= e)
+        {
+            super::outputs::write_all(&an, &a.out, false)?;
+            written = Instant::now();
         }
         if super::listening_done(a.runs, a.idle, ended, last) {
             break;
@@ -79,22 +92,34 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     Ok(an)
 }
 
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number of seconds")),
+    }
+}
+
 /// One line per run on stderr: tau, T over Haff's law, a2, and how far behind the
-/// engine the analysis is (wall-clock age of the last snapshot).
+/// engine the analysis is (now minus the sender's clock on the run's newest message;
+/// across machines this includes their clock offset).
 fn status_lines(an: &Analyzer) {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
     for (rk, r) in &an.runs {
         let (Some(start), Some(row)) = (&r.start, r.rows.values().next_back()) else {
             continue;
         };
         let haff = (-2.0 * crate::theory::zeta0(start.restitution) * row.tau.max(0.0)).exp();
         eprintln!(
-            "analyze {}/{}/{}: tau {:.1}, T/T_Haff {:.3}, a2 {:.4}",
+            "analyze {}/{}/{}: tau {:.1}, T/T_Haff {:.3}, a2 {:.4}, lag {:.2} s",
             rk.scene,
             rk.engine,
             rk.run,
             row.tau,
             row.stats.temperature / haff,
-            row.stats.a2
+            row.stats.a2,
+            now.saturating_sub(r.last_sent_ns) as f64 * 1e-9
         );
     }
 }
@@ -137,154 +162,4 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<Analyzer> {
         }
     }
     Ok(an)
-}
-
-/// Writes the outputs of every scene and engine under `out`.
-fn write_outputs(an: &Analyzer, out: &Path) -> anyhow::Result<()> {
-    for ((scene, engine), runs) in an.groups() {
-        let dir = out.join(&scene).join(&engine);
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        write_timeseries(&dir.join("timeseries.csv"), &runs)?;
-        write_collisional(&dir.join("collisional.csv"), &runs)?;
-        write_histograms(&dir, &runs)?;
-        let s = summary(&scene, &engine, &runs);
-        let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
-            .with_context(|| format!("writing {}", p.display()))?;
-        println!("{scene}/{engine}: {} runs -> {}", runs.len(), dir.display());
-    }
-    Ok(())
-}
-
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (m, (var / n).sqrt())
-}
-
-/// A buffered output file, its creation error naming the path.
-fn csv(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
-    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    Ok(std::io::BufWriter::new(f))
-}
-
-fn write_timeseries(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
-    let mut f = csv(path)?;
-    writeln!(
-        f,
-        "tau,temperature,temperature_err,a2,a2_err,delta_over_el,n_max,delta_u_over_el,runs"
-    )?;
-    let Some(first) = runs.first() else {
-        return Ok(());
-    };
-    let refs: Vec<(f64, f64)> = runs
-        .iter()
-        .map(|r| {
-            (
-                r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN),
-                r.elastic_mean(|s| s.delta_u).unwrap_or(f64::NAN),
-            )
-        })
-        .collect();
-    for (k, row) in &first.rows {
-        let rows: Vec<_> = runs
-            .iter()
-            .zip(&refs)
-            .filter_map(|(r, rf)| r.rows.get(k).map(|x| (x, rf)))
-            .collect();
-        let col = |g: &dyn Fn(&crate::analysis::run::Row, &(f64, f64)) -> f64| {
-            mean_se(&rows.iter().map(|(x, rf)| g(x, rf)).collect::<Vec<_>>())
-        };
-        let (t, te) = col(&|x, _| x.stats.temperature);
-        let (a2, a2e) = col(&|x, _| x.stats.a2);
-        let (d, _) = col(&|x, rf| x.stats.delta / rf.0);
-        let (nm, _) = col(&|x, _| x.stats.n_max);
-        let (du, _) = col(&|x, rf| x.stats.delta_u / rf.1);
-        writeln!(
-            f,
-            "{},{t},{te},{a2},{a2e},{d},{nm},{du},{}",
-            row.tau,
-            rows.len()
-        )?;
-    }
-    f.flush()
-        .with_context(|| format!("writing {}", path.display()))
-}
-
-fn write_collisional(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
-    let mut f = csv(path)?;
-    writeln!(
-        f,
-        "tau,g_contact,g_contact_err,gamma,gamma_err,phi_mean_over_pi,phi_mean_over_pi_err,b_chi2,runs"
-    )?;
-    let all: Vec<_> = runs.iter().map(|r| r.windows()).collect();
-    let Some(first) = all.first() else {
-        return Ok(());
-    };
-    for w in first {
-        let same: Vec<_> = all
-            .iter()
-            .filter_map(|ws| ws.iter().find(|x| x.index == w.index))
-            .collect();
-        let col = |g: &dyn Fn(&crate::analysis::run::Window) -> f64| {
-            mean_se(&same.iter().map(|x| g(x)).collect::<Vec<_>>())
-        };
-        let (g, ge) = col(&|x| x.stats.g_contact);
-        let (gm, gme) = col(&|x| x.stats.gamma);
-        let (p, pe) = col(&|x| x.stats.phi_mean_over_pi);
-        let (c, _) = col(&|x| x.stats.b_chi2);
-        writeln!(
-            f,
-            "{},{g},{ge},{gm},{gme},{p},{pe},{c},{}",
-            w.tau,
-            same.len()
-        )?;
-    }
-    f.flush()
-        .with_context(|| format!("writing {}", path.display()))
-}
-
-/// Which histogram of a window a table shows.
-type Pick = fn(&crate::analysis::run::Window) -> &Vec<f64>;
-
-/// `p_b.csv` and `p_phi.csv`: one row per window, the run-averaged density per bin
-/// (bin centres in the header: |b| in sigma, phi in units of pi).
-fn write_histograms(dir: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
-    use crate::analysis::collisions::{B_BINS, PHI_BINS};
-    let all: Vec<_> = runs.iter().map(|r| r.windows()).collect();
-    let Some(first) = all.first() else {
-        return Ok(());
-    };
-    let tables: [(&str, usize, f64, Pick); 2] = [
-        ("p_b.csv", B_BINS, 0.5, |w| &w.stats.p_b),
-        ("p_phi.csv", PHI_BINS, 1.0, |w| &w.stats.p_phi),
-    ];
-    for (name, bins, top, pick) in tables {
-        let path = dir.join(name);
-        let mut f = csv(&path)?;
-        let head: Vec<String> = (0..bins)
-            .map(|k| format!("{}", (k as f64 + 0.5) * top / bins as f64))
-            .collect();
-        writeln!(f, "tau,{}", head.join(","))?;
-        for w in first {
-            let same: Vec<_> = all
-                .iter()
-                .filter_map(|ws| ws.iter().find(|x| x.index == w.index))
-                .collect();
-            let cols: Vec<String> = (0..bins)
-                .map(|k| {
-                    (same.iter().map(|x| pick(x)[k]).sum::<f64>() / same.len() as f64).to_string()
-                })
-                .collect();
-            writeln!(f, "{},{}", w.tau, cols.join(","))?;
-        }
-        f.flush()
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok(())
 }

@@ -7,6 +7,7 @@ pub mod bench;
 mod bench_bus;
 pub mod files;
 pub mod md;
+mod outputs;
 mod progress;
 pub mod publish;
 mod queue;

@@ -1,0 +1,337 @@
+//! The rules behind the paper's derived times and rates: tau*, tau_st and s_n.
+//!
+//! Owns (each rule is applied to the runs of one scene and engine; Delta tau is the
+//! scene's collision window):
+//! - **Smoothed a2.** M(tau) is the centred moving average of a2 over the snapshots
+//!   within Delta tau / 2 of tau, averaged over runs; its error is the standard error
+//!   over runs (one run: the scatter inside the average over the square root of its
+//!   length). The baseline m0 is the mean a2 over tau in [5, 10] (the first 5 tau relax
+//!   the elastic start), with its error likewise.
+//! - **Clustering onset** tau_cl: the first snapshot where the run-averaged
+//!   delta/delta_el reaches 3 (the paper: clusters form from tau\* on, while at tau\*
+//!   itself delta "has not increased much").
+//! - **tau\*** is the snapshot of the maximum of M over [10, tau_cl]; it must lie more
+//!   than 3 combined standard errors above m0 (a maximum taken over the ~9 independent
+//!   Delta tau windows before the onset lets pure noise pass about 3.5 % of the time,
+//!   measured in the tests; 2.5 would let 12 % pass) and at
+//!   least Delta tau / 2 before tau_cl (else a2 was still rising). A gas that never clusters (a stable box, a run too
+//!   short) has no tau\*, and then no tau_st nor s_n either. (Scanning for the first
+//!   maximum that a2 then falls from significantly fails here: once clusters form, a2
+//!   differs so much from run to run that no fall is significant with a few runs.)
+//! - **tau_st** is the hinge of a least-squares fit of the run-averaged a2 over
+//!   [5, tau\*] by a constant that turns, at tau_st, into a straight line (continuous);
+//!   tau_st is searched over the snapshot times in [10, tau\* - Delta tau].
+//! - Errors of tau\* and tau_st: jackknife over runs (each rule re-applied with one run
+//!   left out); null when a left-out set finds no value or there is one run.
+//! - **s_n**, per run: the slope of ln(n_M/n_H - 1 - b) against tau, b the run's own
+//!   homogeneous noise level of n_M/n_H - 1 (its warm-up mean), fitted from tau\* to the
+//!   first snapshot at least Delta tau later where the 3-point average of
+//!   n_M/n_H - 1 - b reaches a third of its maximum over the run (before saturation).
+//!   Subtracting b makes the fit see the clusters, not the noise maximum of 900 cells.
+
+use super::run::RunAnalysis;
+
+/// The a2 of each run on the snapshot times all runs share, tau >= 5, and the run
+/// average of delta/delta_el there.
+struct A2 {
+    tau: Vec<f64>,
+    runs: Vec<Vec<f64>>,
+    delta: Vec<f64>,
+}
+
+fn a2_series(runs: &[&RunAnalysis]) -> A2 {
+    let Some(first) = runs.first() else {
+        return A2 {
+            tau: vec![],
+            runs: vec![],
+            delta: vec![],
+        };
+    };
+    let keys: Vec<(i64, f64)> = first
+        .rows
+        .iter()
+        .filter(|(k, r)| r.tau >= 5.0 && runs.iter().all(|x| x.rows.contains_key(k)))
+        .map(|(k, r)| (*k, r.tau))
+        .collect();
+    let el: Vec<f64> = runs
+        .iter()
+        .map(|r| r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN))
+        .collect();
+    let delta = keys
+        .iter()
+        .map(|k| {
+            let v: Vec<f64> = runs
+                .iter()
+                .zip(&el)
+                .map(|(r, e)| r.rows[&k.0].stats.delta / e)
+                .collect();
+            mean(&v)
+        })
+        .collect();
+    A2 {
+        tau: keys.iter().map(|k| k.1).collect(),
+        runs: runs
+            .iter()
+            .map(|r| keys.iter().map(|k| r.rows[&k.0].stats.a2).collect())
+            .collect(),
+        delta,
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+fn sd(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(v);
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+impl A2 {
+    /// Mean over runs and its error of the per-run averages over the indices `idx`.
+    fn average(&self, idx: &[usize]) -> (f64, f64) {
+        let per_run: Vec<f64> = self
+            .runs
+            .iter()
+            .map(|r| mean(&idx.iter().map(|&i| r[i]).collect::<Vec<_>>()))
+            .collect();
+        let m = mean(&per_run);
+        let err = if per_run.len() > 1 {
+            sd(&per_run) / (per_run.len() as f64).sqrt()
+        } else {
+            let one: Vec<f64> = idx.iter().map(|&i| self.runs[0][i]).collect();
+            sd(&one) / (one.len() as f64).sqrt()
+        };
+        (m, err)
+    }
+
+    fn within(&self, lo: f64, hi: f64) -> Vec<usize> {
+        (0..self.tau.len())
+            .filter(|&i| self.tau[i] >= lo - 1e-9 && self.tau[i] <= hi + 1e-9)
+            .collect()
+    }
+
+    /// The maximum of the smoothed a2 before the clusters form.
+    fn tau_star(&self, dtau: f64) -> Option<f64> {
+        let base = self.within(5.0, 10.0);
+        if base.len() < 2 {
+            return None;
+        }
+        let (m0, e0) = self.average(&base);
+        let onset = (0..self.tau.len()).find(|&i| self.tau[i] >= 10.0 && self.delta[i] >= 3.0)?;
+        let t_cl = self.tau[onset];
+        let (t, m, e) = self.tau[..onset]
+            .iter()
+            .filter(|&&t| t >= 10.0)
+            .map(|&t| {
+                let (m, e) = self.average(&self.within(t - dtau / 2.0, t + dtau / 2.0));
+                (t, m, e)
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1))?;
+        (m - m0 > 3.0 * e.hypot(e0) && t <= t_cl - dtau / 2.0).then_some(t)
+    }
+
+    /// The hinge of the constant-then-line fit of the run-averaged a2 over [5, end].
+    fn hinge(&self, end: f64, dtau: f64) -> Option<f64> {
+        let idx = self.within(5.0, end);
+        let t: Vec<f64> = idx.iter().map(|&i| self.tau[i]).collect();
+        let a: Vec<f64> = idx
+            .iter()
+            .map(|&i| mean(&self.runs.iter().map(|r| r[i]).collect::<Vec<_>>()))
+            .collect();
+        t.iter()
+            .copied()
+            .filter(|&h| h >= 10.0 && h <= end - dtau)
+            .map(|h| (h, hinge_ssr(&t, &a, h)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .map(|p| p.0)
+    }
+}
+
+/// Residual sum of squares of the best fit a = c + s max(0, t - h).
+fn hinge_ssr(t: &[f64], a: &[f64], h: f64) -> f64 {
+    let x: Vec<f64> = t.iter().map(|&v| (v - h).max(0.0)).collect();
+    let (mx, ma) = (mean(&x), mean(a));
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let sxa: f64 = x.iter().zip(a).map(|(v, w)| (v - mx) * (w - ma)).sum();
+    let s = if sxx > 0.0 { sxa / sxx } else { 0.0 };
+    let c = ma - s * mx;
+    x.iter().zip(a).map(|(v, w)| (w - c - s * v).powi(2)).sum()
+}
+
+/// tau* and tau_st.
+type Times = (Option<f64>, Option<f64>);
+
+/// tau* and tau_st of a set of runs.
+fn times(runs: &[&RunAnalysis], dtau: f64) -> Times {
+    let a = a2_series(runs);
+    let star = a.tau_star(dtau);
+    let st = star.and_then(|s| a.hinge(s, dtau));
+    (star, st)
+}
+
+/// A value and its jackknife error over runs.
+pub type WithErr = (Option<f64>, Option<f64>);
+
+/// (tau*, tau_st), each with its jackknife error.
+pub fn tau_star_and_st(runs: &[&RunAnalysis], dtau: f64) -> (WithErr, WithErr) {
+    let (star, st) = times(runs, dtau);
+    let r = runs.len();
+    let leave_out: Vec<Times> = (0..r)
+        .filter(|_| r > 1)
+        .map(|i| {
+            let rest: Vec<&RunAnalysis> = (0..r).filter(|&j| j != i).map(|j| runs[j]).collect();
+            times(&rest, dtau)
+        })
+        .collect();
+    let jack = |pick: fn(&Times) -> Option<f64>| -> Option<f64> {
+        let v: Option<Vec<f64>> = leave_out.iter().map(pick).collect();
+        let v = v.filter(|v| v.len() > 1)?;
+        let m = mean(&v);
+        let k = v.len() as f64;
+        Some(((k - 1.0) / k * v.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt())
+    };
+    ((star, star.and(jack(|p| p.0))), (st, st.and(jack(|p| p.1))))
+}
+
+/// One run's s_n and its fit window, given tau*.
+pub fn s_n(run: &RunAnalysis, tau_star: f64, dtau: f64) -> Option<(f64, [f64; 2])> {
+    let b = run.elastic_mean(|s| s.n_max - 1.0)?;
+    let pts: Vec<(f64, f64)> = run
+        .rows
+        .values()
+        .filter(|r| r.tau >= tau_star - 1e-9)
+        .map(|r| (r.tau, r.stats.n_max - 1.0 - b))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let smooth: Vec<f64> = (0..pts.len())
+        .map(|i| {
+            let w = &pts[i.saturating_sub(1)..(i + 2).min(pts.len())];
+            w.iter().map(|p| p.1).sum::<f64>() / w.len() as f64
+        })
+        .collect();
+    let top = smooth.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let end =
+        (0..pts.len()).find(|&i| pts[i].0 >= tau_star + dtau - 1e-9 && smooth[i] >= top / 3.0)?;
+    let (t, y): (Vec<f64>, Vec<f64>) = pts[..=end]
+        .iter()
+        .filter(|p| p.1 > 0.0)
+        .map(|p| (p.0, p.1.ln()))
+        .unzip();
+    let slope = super::summary::slope(&t, &y)?;
+    Some((slope, [tau_star, pts[end].0]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::fields::SnapshotStats;
+    use crate::analysis::run::Row;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A synthetic run: a2 flat at -0.03 until 20, rising linearly to -0.01 at 40, then
+    /// falling; n_M/n_H - 1 = b + 0.05 e^(0.15 (tau - 40)) capped at 8 (b = 0.8);
+    /// delta/delta_el = 1 + e^(0.15 (tau - 50)) (clusters from 50); a2 noise of `noise`
+    /// per snapshot.
+    fn run(seed: u64, noise: f64) -> RunAnalysis {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let gauss = Normal::new(0.0, noise).expect("normal");
+        let mut r = RunAnalysis::default();
+        for k in -5i64..=150 {
+            let tau = k as f64;
+            let a2 = if tau < 20.0 {
+                -0.03
+            } else if tau < 40.0 {
+                -0.03 + 0.001 * (tau - 20.0)
+            } else {
+                -0.01 - 0.002 * (tau - 40.0)
+            };
+            let a2 = if tau < 0.0 {
+                0.0
+            } else {
+                a2 + gauss.sample(&mut rng)
+            };
+            let n_max = 1.8 + (0.05 * (0.15 * (tau - 40.0)).exp()).min(8.0);
+            let stats = SnapshotStats {
+                temperature: (-0.19 * tau.max(0.0)).exp(),
+                a2,
+                delta: 0.2 * (1.0 + (0.15 * (tau - 50.0)).exp()).min(10.0),
+                n_max: if tau < 0.0 { 1.8 } else { n_max },
+                delta_u: 0.05,
+            };
+            r.rows.insert(
+                k,
+                Row {
+                    tau,
+                    time: tau,
+                    collisions: 0,
+                    stats,
+                },
+            );
+        }
+        r
+    }
+
+    #[test]
+    fn tau_star_tau_st_and_s_n_are_found_where_they_were_put() {
+        let runs: Vec<RunAnalysis> = (0..8).map(|s| run(s, 0.003)).collect();
+        let refs: Vec<&RunAnalysis> = runs.iter().collect();
+        let ((star, star_err), (st, st_err)) = tau_star_and_st(&refs, 5.0);
+        let (star, st) = (star.expect("tau*"), st.expect("tau_st"));
+        // The smoothed maximum is at 40 to within a snapshot or two (a2 noise 0.003 per
+        // snapshot over 8 runs and 5 points: SE 0.0005 against slopes of 0.001/tau).
+        assert!((star - 40.0).abs() <= 2.0, "tau* {star}");
+        assert!((st - 20.0).abs() <= 3.0, "tau_st {st}");
+        assert!(star_err.is_some() && st_err.is_some());
+        // s_n: the exponential's rate, 0.15 (no noise on n_M here; the cap is far above
+        // the third-of-maximum end of the fit).
+        let (s, window) = s_n(&runs[0], star, 5.0).expect("s_n");
+        assert!((s - 0.15).abs() < 0.005, "s_n {s} over {window:?}");
+    }
+
+    #[test]
+    fn a_flat_a2_has_no_tau_star() {
+        let flat: Vec<RunAnalysis> = (100..108)
+            .map(|s| {
+                let mut r = run(s, 0.003);
+                for row in r.rows.values_mut().filter(|x| x.tau >= 0.0) {
+                    row.stats.a2 = -0.03;
+                }
+                r
+            })
+            .collect();
+        let refs: Vec<&RunAnalysis> = flat.iter().collect();
+        let ((star, _), (st, _)) = tau_star_and_st(&refs, 5.0);
+        assert!(star.is_none() && st.is_none(), "{star:?} {st:?}");
+        // Pure noise around a constant, clusters from 50: the 3-SE rule lets through
+        // about 3.5 % of such gases (8 runs each): 7 of 200 expected, binomial SD 2.6.
+        let noisy = |g: u64| -> Vec<RunAnalysis> {
+            (0..8)
+                .map(|s| {
+                    let mut r = run(1000 * g + s, 0.003);
+                    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7 + 1000 * g + s);
+                    let gauss = Normal::new(0.0, 0.003).expect("normal");
+                    for row in r.rows.values_mut().filter(|x| x.tau >= 0.0) {
+                        row.stats.a2 = -0.03 + gauss.sample(&mut rng);
+                    }
+                    r
+                })
+                .collect()
+        };
+        let alarms = (0..200)
+            .filter(|&g| {
+                let runs = noisy(g);
+                let refs: Vec<&RunAnalysis> = runs.iter().collect();
+                tau_star_and_st(&refs, 5.0).0.0.is_some()
+            })
+            .count();
+        eprintln!("false tau*: {alarms} of 200");
+        assert!(alarms <= 14, "{alarms} of 200 flat gases got a tau*");
+    }
+}
