@@ -104,3 +104,65 @@ fn the_elastic_gas_at_n_005_matches_theory() {
     assert!((nm - 1.77).abs() < 0.05, "n_M/n_H = {nm}");
     assert!((du - 0.0560).abs() < 0.0015, "delta_u = {du}");
 }
+
+/// The messages of run 0 of the small stable box, full dumps every `full_every`
+/// snapshots (reduced snapshots at every one when above 1).
+fn small_hcs_run(full_every: u32) -> Vec<Vec<u8>> {
+    let scene = gran_node::config::load_scenes(crate::util::repo("nodes/small-hcs.toml"))
+        .expect("scene")
+        .remove(0);
+    let start = gran_node::node::publish::run_start(&scene, "md", 0);
+    let mut msgs = Messages(vec![]);
+    let mut stream = RunStream::new(&mut msgs, &start, 1)
+        .expect("stream")
+        .with_full_every(full_every);
+    let r = Md::new(scene.md_params(0)).expect("md").run(&mut stream);
+    stream
+        .finish(0, r.events.collisions, 0.0, "")
+        .expect("finish");
+    msgs.0
+}
+
+#[test]
+fn reduced_snapshots_give_the_same_fields_as_full_ones() {
+    use gran_node::analysis::Analyzer;
+    let key = |m: &[u8]| {
+        let h = protocol::decode_header(m).expect("header");
+        format!("gran/data/small-hcs/md/0/{}", h.kind.as_str())
+    };
+    let analyze = |msgs: &[Vec<u8>]| {
+        let mut an = Analyzer::default();
+        for m in msgs {
+            an.add(&key(m), m);
+        }
+        an
+    };
+    let (full, reduced) = (small_hcs_run(1), small_hcs_run(5));
+    let (a, b) = (analyze(&full), analyze(&reduced));
+    let (ra, rb) = (
+        a.runs.values().next().expect("run"),
+        b.runs.values().next().expect("run"),
+    );
+    rb.audit.verdict().expect("the reduced run is complete");
+    // Every snapshot has its row, with bit-identical fields (both paths sum per cell).
+    assert_eq!(ra.rows.len(), 56);
+    assert_eq!(ra.rows, rb.rows);
+    assert_eq!(ra.windows(), rb.windows());
+    // Full dumps only every 5 tau: 12 of the 56 snapshots (tau = -5, 0, 5, ..., 50).
+    let dumps = |msgs: &[Vec<u8>], kind: Kind| {
+        msgs.iter()
+            .filter(|m| protocol::decode_header(m).expect("header").kind == kind)
+            .count()
+    };
+    assert_eq!(dumps(&reduced, Kind::Snapshot), 12);
+    assert_eq!(dumps(&reduced, Kind::Cells), 56);
+    assert_eq!(dumps(&full, Kind::Cells), 0);
+    // (With N = 1000 a 36 KB reduced snapshot outweighs a 32 KB dump; with the DSMC
+    // paper scene's 2.048e6 particles a dump is 65 MB.)
+    let bytes = |msgs: &[Vec<u8>]| msgs.iter().map(Vec::len).sum::<usize>();
+    eprintln!(
+        "small-hcs run 0: {} bytes with full dumps, {} with reduced snapshots",
+        bytes(&full),
+        bytes(&reduced)
+    );
+}

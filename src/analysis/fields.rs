@@ -28,51 +28,78 @@ pub struct SnapshotStats {
     pub delta_u: f64,
 }
 
-/// Statistics of `n` particles in a box of side `l`, velocities multiplied by `scale`
-/// to get real ones (the scale cancels in everything but T).
-pub fn snapshot_stats(pos: &[DVec2], vel: &[DVec2], l: f64, scale: f64) -> SnapshotStats {
-    let n = pos.len() as f64;
-    let (mut s2, mut s4) = (0.0, 0.0);
-    for v in vel {
-        let v2 = v.length_squared();
-        s2 += v2;
-        s4 += v2 * v2;
+/// Exact sums per cell of the analysis grid: what a reduced snapshot carries. Every
+/// field of a snapshot follows from them, so full and reduced snapshots give the same
+/// numbers (bit for bit: the full path goes through these sums too).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellSums {
+    /// Particles per cell (row-major, cell = y * GRID + x).
+    pub count: Vec<f64>,
+    /// Sum of the velocities per cell.
+    pub sum_v: Vec<DVec2>,
+    /// Sum of v^2 per cell.
+    pub sum_v2: Vec<f64>,
+    /// Sum of v^4 per cell.
+    pub sum_v4: Vec<f64>,
+}
+
+impl CellSums {
+    /// The sums of particles at `pos` with velocities `vel` in a box of side `l`.
+    pub fn of(pos: &[DVec2], vel: &[DVec2], l: f64) -> Self {
+        let cells = GRID * GRID;
+        let mut c = CellSums {
+            count: vec![0.0; cells],
+            sum_v: vec![DVec2::ZERO; cells],
+            sum_v2: vec![0.0; cells],
+            sum_v4: vec![0.0; cells],
+        };
+        let k = GRID as f64 / l;
+        for (p, v) in pos.iter().zip(vel) {
+            let cx = ((p.x * k) as usize).min(GRID - 1);
+            let cy = ((p.y * k) as usize).min(GRID - 1);
+            let i = cy * GRID + cx;
+            let v2 = v.length_squared();
+            c.count[i] += 1.0;
+            c.sum_v[i] += *v;
+            c.sum_v2[i] += v2;
+            c.sum_v4[i] += v2 * v2;
+        }
+        c
     }
-    let (m2, m4) = (s2 / n, s4 / n);
-    let (count, mom) = grid(pos, vel, l);
-    let cells = (GRID * GRID) as f64;
-    let mean = n / cells;
-    let var = count.iter().map(|&c| (c - mean).powi(2)).sum::<f64>() / cells;
-    let max = count.iter().copied().fold(0.0, f64::max);
-    // v0^2 = <v^2> in the snapshot's own units (2D): u_c / v0 is scale free.
-    let du = count
-        .iter()
-        .zip(&mom)
-        .filter(|(c, _)| **c > 0.0)
-        .map(|(&c, p)| (c / mean) * (*p / c).length_squared() / m2)
-        .sum::<f64>()
-        / cells;
-    SnapshotStats {
-        temperature: 0.5 * m2 * scale * scale,
-        a2: m4 / (2.0 * m2 * m2) - 1.0,
-        delta: var.sqrt() / mean,
-        n_max: max / mean,
-        delta_u: du,
+
+    /// The snapshot's observables; velocities multiplied by `scale` give real ones (the
+    /// scale cancels in everything but T).
+    pub fn stats(&self, scale: f64) -> SnapshotStats {
+        let n: f64 = self.count.iter().sum();
+        let m2 = self.sum_v2.iter().sum::<f64>() / n;
+        let m4 = self.sum_v4.iter().sum::<f64>() / n;
+        let cells = self.count.len() as f64;
+        let mean = n / cells;
+        let var = self.count.iter().map(|&c| (c - mean).powi(2)).sum::<f64>() / cells;
+        let max = self.count.iter().copied().fold(0.0, f64::max);
+        // v0^2 = <v^2> in the snapshot's own units (2D): u_c / v0 is scale free.
+        let du = self
+            .count
+            .iter()
+            .zip(&self.sum_v)
+            .filter(|(c, _)| **c > 0.0)
+            .map(|(&c, p)| (c / mean) * (*p / c).length_squared() / m2)
+            .sum::<f64>()
+            / cells;
+        SnapshotStats {
+            temperature: 0.5 * m2 * scale * scale,
+            a2: m4 / (2.0 * m2 * m2) - 1.0,
+            delta: var.sqrt() / mean,
+            n_max: max / mean,
+            delta_u: du,
+        }
     }
 }
 
-/// Particle counts and velocity sums per cell of the 30 x 30 grid.
-fn grid(pos: &[DVec2], vel: &[DVec2], l: f64) -> (Vec<f64>, Vec<DVec2>) {
-    let mut count = vec![0.0; GRID * GRID];
-    let mut mom = vec![DVec2::ZERO; GRID * GRID];
-    let k = GRID as f64 / l;
-    for (p, v) in pos.iter().zip(vel) {
-        let cx = ((p.x * k) as usize).min(GRID - 1);
-        let cy = ((p.y * k) as usize).min(GRID - 1);
-        count[cy * GRID + cx] += 1.0;
-        mom[cy * GRID + cx] += *v;
-    }
-    (count, mom)
+/// Statistics of the particles at `pos` with velocities `vel` in a box of side `l`,
+/// velocities multiplied by `scale` to get real ones.
+pub fn snapshot_stats(pos: &[DVec2], vel: &[DVec2], l: f64, scale: f64) -> SnapshotStats {
+    CellSums::of(pos, vel, l).stats(scale)
 }
 
 #[cfg(test)]

@@ -3,8 +3,9 @@
 //! Owns: turning a run's decoded messages into per-snapshot rows and per-window
 //! collisional averages. Windows are `collision_window` long and aligned to tau = 0
 //! (window w covers [w dtau, (w+1) dtau)); their real duration comes from the bounding
-//! snapshots' times. Snapshot parts are joined before they are measured. Completeness
-//! is the wire audit's verdict.
+//! snapshots' times. Snapshot parts are joined before they are measured; a reduced
+//! snapshot (per-cell sums) gives the same row as the full one. Completeness is the
+//! wire audit's verdict.
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::{SnapshotStats, snapshot_stats};
@@ -83,6 +84,10 @@ impl RunAnalysis {
             }
             Body::Snapshot(s) if self.start.is_none() => self.pending.push((*h, s.clone())),
             Body::Snapshot(s) => self.snapshot(h, s),
+            Body::Cells(c) => {
+                let stats = blob::decode_cells(&c.sums).stats(c.velocity_scale);
+                self.insert(h.tau, c.index, c.time, c.collisions, stats);
+            }
             Body::CollisionBatch(c) => {
                 let w = c.interval.div_euclid(self.per_window());
                 let sums = self.sums.entry(w).or_default();
@@ -108,13 +113,19 @@ impl RunAnalysis {
             return;
         }
         let stats = snapshot_stats(&pos, &vel, l, s.velocity_scale);
-        self.times.insert(s.index, (s.time, s.collisions));
+        self.insert(h.tau, s.index, s.time, s.collisions, stats);
+    }
+
+    /// One snapshot's row (a full and a reduced snapshot of the same index give the
+    /// same row).
+    fn insert(&mut self, tau: f64, index: i64, time: f64, collisions: u64, stats: SnapshotStats) {
+        self.times.insert(index, (time, collisions));
         self.rows.insert(
-            s.index,
+            index,
             Row {
-                tau: h.tau,
-                time: s.time,
-                collisions: s.collisions,
+                tau,
+                time,
+                collisions,
                 stats,
             },
         );

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::engine::md::MdKnobs;
 
-use super::raw::{Parsed, RawFile, RawMd, RawScene, RawSuite};
+use super::raw::{Parsed, RawFile, RawMd, RawOutput, RawScene, RawSuite};
 use super::{
     CLOSE_PACKING_DENSITY, ConfigError, EngineKind, MAX_PARTICLES, MAX_START_PACKING, MIN_BOX_SIDE,
     MULTIPLE_TOLERANCE, Scene,
@@ -82,8 +82,11 @@ impl Checker<'_> {
             RawFile {
                 scene: Some(scene),
                 md,
+                output,
                 ..
-            } => self.scene(scene, md.unwrap_or_default()).map(Parsed::Scene),
+            } => self
+                .scene(scene, md.unwrap_or_default(), output.unwrap_or_default())
+                .map(Parsed::Scene),
             RawFile { md: Some(_), .. } => Err(self.fail(
                 "scene",
                 "[md] given without [scene]; a scene file needs [scene]".into(),
@@ -105,7 +108,7 @@ impl Checker<'_> {
         }
     }
 
-    fn scene(&self, raw: RawScene, md: RawMd) -> Checked<Scene> {
+    fn scene(&self, raw: RawScene, md: RawMd, output: RawOutput) -> Checked<Scene> {
         let name = self.name(raw.name)?;
         let engine = self.engine(raw.engine)?;
         let density = self.density(raw.density)?;
@@ -129,7 +132,26 @@ impl Checker<'_> {
             runs: self.int("scene.runs", raw.runs, 1, i64::from(u32::MAX))? as u32,
             seed: self.int("scene.seed", raw.seed, 0, i64::MAX)? as u64,
             md: self.knobs(md, geometry.box_side)?,
+            full_every: self.full_every(output.full_snapshot_every, snapshot_every)?,
         })
+    }
+
+    /// `[output] full_snapshot_every` in snapshot intervals (1 when omitted).
+    fn full_every(&self, v: Option<f64>, every: f64) -> Checked<u32> {
+        let key = "output.full_snapshot_every";
+        let Some(full) = v else {
+            return Ok(1);
+        };
+        let ratio = full / every;
+        let whole = ratio.round();
+        if !(1.0..=1e6).contains(&whole) || (ratio - whole).abs() > MULTIPLE_TOLERANCE * ratio {
+            let rule = format!(
+                "must be a whole multiple of scene.snapshot_every = {} (within 1e-9 relative)",
+                Num(every)
+            );
+            return Err(self.bad(key, Num(full), &rule));
+        }
+        Ok(whole as u32)
     }
 
     fn present<T>(&self, key: &str, value: Option<T>, rule: &str) -> Checked<T> {

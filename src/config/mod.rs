@@ -126,6 +126,10 @@ pub struct Scene {
     pub seed: u64,
     /// MD engine settings (`[md]`, defaults of [`MdKnobs`] for omitted keys).
     pub md: MdKnobs,
+    /// Full particle dumps every this many snapshots (`[output] full_snapshot_every`
+    /// over `snapshot_every`); above 1, a reduced snapshot (per-cell sums on the 30 x 30
+    /// grid) goes out at every snapshot. 1 by default: full dumps only.
+    pub full_every: u32,
 }
 
 impl Scene {

@@ -15,6 +15,7 @@ use super::{ConfigError, Scene};
 pub(super) struct RawFile {
     pub(super) scene: Option<RawScene>,
     pub(super) md: Option<RawMd>,
+    pub(super) output: Option<RawOutput>,
     pub(super) dsmc: Option<IgnoredAny>,
     pub(super) suite: Option<RawSuite>,
 }
@@ -45,6 +46,12 @@ pub(super) struct RawMd {
     pub(super) collapse_window: Option<f64>,
     pub(super) rescale_below: Option<f64>,
     pub(super) overlap_tolerance: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawOutput {
+    pub(super) full_snapshot_every: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

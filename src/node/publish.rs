@@ -128,6 +128,7 @@ pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
         "tau_max": scene.tau_max, "snapshot_every": scene.snapshot_every,
         "collision_window": scene.collision_window, "runs": scene.runs, "seed": scene.seed,
         "run": k, "run_seed": scene.run_seed(k), "md": format!("{:?}", scene.md),
+        "full_snapshot_every": scene.snapshot_every * f64::from(scene.full_every),
     });
     RunStart {
         scene: scene.name.clone(),
@@ -225,5 +226,7 @@ pub fn stream(
         _acks: acks,
         error: None,
     };
-    RunStream::new(sink, &start, producer).context("encoding the run start")
+    Ok(RunStream::new(sink, &start, producer)
+        .context("encoding the run start")?
+        .with_full_every(scene.full_every))
 }

@@ -134,3 +134,36 @@ impl WireRecord {
 pub fn records(blob: &[u8]) -> impl Iterator<Item = WireRecord> + '_ {
     blob.chunks_exact(RECORD_BYTES).map(WireRecord::read)
 }
+
+/// Bytes per cell of a reduced snapshot: count, sum vx, sum vy, sum v^2, sum v^4.
+pub const CELL_BYTES: usize = 40;
+
+/// Encodes per-cell sums (`Cells::sums` layout).
+pub fn encode_cells(c: &crate::analysis::fields::CellSums) -> Vec<u8> {
+    let mut out = Vec::with_capacity(c.count.len() * CELL_BYTES);
+    for i in 0..c.count.len() {
+        for v in [
+            c.count[i],
+            c.sum_v[i].x,
+            c.sum_v[i].y,
+            c.sum_v2[i],
+            c.sum_v4[i],
+        ] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out
+}
+
+/// Decodes per-cell sums (the length was checked on decoding the message).
+pub fn decode_cells(b: &[u8]) -> crate::analysis::fields::CellSums {
+    let f = |i: usize| f64::from_le_bytes(b[i * 8..i * 8 + 8].try_into().unwrap_or([0; 8]));
+    let cells = b.len() / CELL_BYTES;
+    let at = |c: usize, k: usize| f(c * 5 + k);
+    crate::analysis::fields::CellSums {
+        count: (0..cells).map(|c| at(c, 0)).collect(),
+        sum_v: (0..cells).map(|c| DVec2::new(at(c, 1), at(c, 2))).collect(),
+        sum_v2: (0..cells).map(|c| at(c, 3)).collect(),
+        sum_v4: (0..cells).map(|c| at(c, 4)).collect(),
+    }
+}

@@ -165,7 +165,7 @@ pub struct RunEnd {
     pub outcome: u8,
     /// Binary collisions of the run.
     pub collisions: u64,
-    /// Snapshot messages sent (parts counted).
+    /// Snapshot messages sent (parts and reduced snapshots counted).
     pub snapshots: u64,
     /// Collision-batch messages sent (parts counted).
     pub batches: u64,
@@ -179,3 +179,41 @@ pub struct RunEnd {
 }
 
 impl Check for RunEnd {}
+
+/// A reduced snapshot: exact per-cell sums on the analysis grid, in the stored (scaled)
+/// velocities. Engines send one at every snapshot when full dumps are sparser.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cells {
+    /// Snapshot index k (tau = k * snapshot_every).
+    pub index: i64,
+    /// Real time since the start of the run.
+    pub time: f64,
+    /// Binary collisions since the start of the run.
+    pub collisions: u64,
+    /// 1 while the gas is elastic (tau <= 0), else 0.
+    pub elastic: u8,
+    /// Real velocity = velocity_scale * stored velocity.
+    pub velocity_scale: f64,
+    /// Particles in the snapshot.
+    pub particles: u32,
+    /// Cells per side.
+    pub grid: u32,
+    /// `blob::CELL_BYTES` per cell, row-major (cell = y * grid + x): count, sum vx,
+    /// sum vy, sum v^2, sum v^4 as f64.
+    pub sums: ByteBuf,
+}
+
+impl Check for Cells {
+    fn check(&self) -> Result<(), String> {
+        let want = (self.grid as usize).pow(2) * super::blob::CELL_BYTES;
+        if self.sums.len() != want {
+            return Err(format!(
+                "sums of {} bytes for a {}x{} grid (want {want})",
+                self.sums.len(),
+                self.grid,
+                self.grid
+            ));
+        }
+        Ok(())
+    }
+}

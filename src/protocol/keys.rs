@@ -132,6 +132,7 @@ impl RunKey {
             Kind::CollisionBatch,
             Kind::Status,
             Kind::RunEnd,
+            Kind::Cells,
         ]
         .into_iter()
         .find(|k| k.as_str() == kind)?;

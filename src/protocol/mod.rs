@@ -30,7 +30,7 @@ pub mod stream;
 use bincode::config::{Configuration, Fixint, Limit, LittleEndian};
 use serde::{Deserialize, Serialize};
 
-pub use body::{CollisionBatch, RunEnd, RunStart, Snapshot, Status};
+pub use body::{Cells, CollisionBatch, RunEnd, RunStart, Snapshot, Status};
 
 /// Version of this wire format; bumped on any layout change.
 pub const PROTOCOL_VERSION: u16 = 1;
@@ -64,6 +64,8 @@ pub enum Kind {
     Status = 4,
     /// [`RunEnd`]: totals and checksum.
     RunEnd = 5,
+    /// [`Cells`]: a reduced snapshot, per-cell sums on the 30 x 30 analysis grid.
+    Cells = 6,
 }
 
 impl Kind {
@@ -75,6 +77,7 @@ impl Kind {
             3 => Self::CollisionBatch,
             4 => Self::Status,
             5 => Self::RunEnd,
+            6 => Self::Cells,
             _ => return None,
         })
     }
@@ -87,6 +90,7 @@ impl Kind {
             Self::CollisionBatch => "collisions",
             Self::Status => "status",
             Self::RunEnd => "run_end",
+            Self::Cells => "cells",
         }
     }
 }
@@ -134,6 +138,8 @@ pub enum Body {
     Status(Status),
     /// See [`RunEnd`].
     RunEnd(RunEnd),
+    /// See [`Cells`].
+    Cells(Cells),
 }
 
 impl Body {
@@ -145,6 +151,7 @@ impl Body {
             Self::CollisionBatch(_) => Kind::CollisionBatch,
             Self::Status(_) => Kind::Status,
             Self::RunEnd(_) => Kind::RunEnd,
+            Self::Cells(_) => Kind::Cells,
         }
     }
 }
@@ -205,6 +212,7 @@ pub fn encode(header: &Header, body: &Body) -> Result<Vec<u8>, ProtocolError> {
         Body::CollisionBatch(b) => enc(b)?,
         Body::Status(b) => enc(b)?,
         Body::RunEnd(b) => enc(b)?,
+        Body::Cells(b) => enc(b)?,
     });
     if out.len() > MAX_MESSAGE {
         return Err(ProtocolError::TooLarge(out.len()));
@@ -226,6 +234,7 @@ pub fn decode(bytes: &[u8]) -> Result<(Header, Body), ProtocolError> {
         Kind::CollisionBatch => Body::CollisionBatch(dec(rest, header.kind)?),
         Kind::Status => Body::Status(dec(rest, header.kind)?),
         Kind::RunEnd => Body::RunEnd(dec(rest, header.kind)?),
+        Kind::Cells => Body::Cells(dec(rest, header.kind)?),
     };
     Ok((header, body))
 }

@@ -11,8 +11,8 @@
 
 use super::blob::{self, WireRecord};
 use super::{
-    Body, CollisionBatch, Header, Kind, MAX_MESSAGE, ProtocolError, RunEnd, RunStart, Snapshot,
-    encode, fold_checksum, message_hash,
+    Body, Cells, CollisionBatch, Header, Kind, MAX_MESSAGE, ProtocolError, RunEnd, RunStart,
+    Snapshot, encode, fold_checksum, message_hash,
 };
 use crate::engine::{CollisionRecord, Control, Observer, Snapshot as EngineSnapshot};
 use serde_bytes::ByteBuf;
@@ -38,6 +38,10 @@ pub struct RunStream<S: Sink> {
     snapshots: u64,
     batches: u64,
     every: f64,
+    /// Full dumps at snapshot indices that are multiples of this; with more than 1, a
+    /// reduced snapshot ([`Cells`]) goes out at every snapshot.
+    full_every: i64,
+    box_side: f64,
     records: Vec<u8>,
     interval_collisions: u64,
     last: Option<(i64, f64, u64)>,
@@ -59,6 +63,8 @@ impl<S: Sink> RunStream<S> {
             snapshots: 0,
             batches: 0,
             every: start.snapshot_every,
+            full_every: 1,
+            box_side: start.box_side,
             records: Vec::new(),
             interval_collisions: 0,
             last: None,
@@ -68,6 +74,14 @@ impl<S: Sink> RunStream<S> {
         };
         s.data(0.0, Body::RunStart(start.clone()))?;
         Ok(s)
+    }
+
+    /// Sends full particle dumps only at every `k`-th snapshot (tau = multiples of k
+    /// snapshot intervals) and a reduced snapshot at every snapshot; `k = 1` (the
+    /// default) sends full dumps only.
+    pub fn with_full_every(mut self, k: u32) -> Self {
+        self.full_every = i64::from(k.max(1));
+        self
     }
 
     fn header(&self, kind: Kind, seq: u64, tau: f64) -> Header {
@@ -131,6 +145,24 @@ impl<S: Sink> RunStream<S> {
     }
 
     fn send_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Result<(), ProtocolError> {
+        if self.full_every > 1 {
+            let sums = crate::analysis::fields::CellSums::of(s.pos, s.vel, self.box_side);
+            let body = Cells {
+                index: s.index,
+                time: s.time,
+                collisions: s.collisions,
+                elastic: u8::from(s.elastic),
+                velocity_scale: s.velocity_scale,
+                particles: s.pos.len() as u32,
+                grid: crate::analysis::fields::GRID as u32,
+                sums: ByteBuf::from(blob::encode_cells(&sums)),
+            };
+            self.data(s.tau, Body::Cells(body))?;
+            self.snapshots += 1;
+            if s.index.rem_euclid(self.full_every) != 0 {
+                return Ok(());
+            }
+        }
         let per_part = (MAX_MESSAGE - PART_SLACK) / blob::SNAPSHOT_BYTES_PER_PARTICLE;
         let n = s.pos.len();
         let parts = n.div_ceil(per_part).max(1);
@@ -235,7 +267,7 @@ pub struct Audit {
     seen: BTreeMap<u64, u64>,
     /// Totals announced by the run's end, once received.
     pub end: Option<RunEnd>,
-    /// Snapshot messages received.
+    /// Snapshot messages received (full parts and reduced snapshots).
     pub snapshots: u64,
     /// Collision-batch messages received.
     pub batches: u64,
@@ -256,7 +288,7 @@ impl Audit {
             return;
         }
         match body {
-            Body::Snapshot(_) => self.snapshots += 1,
+            Body::Snapshot(_) | Body::Cells(_) => self.snapshots += 1,
             Body::CollisionBatch(_) => self.batches += 1,
             Body::RunEnd(e) => {
                 self.end = Some(e.clone());
