@@ -27,6 +27,14 @@ pub enum Command {
     /// summary. With `--out DIR`, each run also writes DIR/<scene>/md/run-K.csv (one
     /// row per snapshot) and run-K.json (the run's report).
     Md(node::md::MdArgs),
+    /// Run Bird's DSMC of the inelastic Boltzmann equation on a scene (or suite) file.
+    ///
+    /// Same scene format as md, plus a [dsmc] table (simulated particles, cell size in
+    /// lambda_H, time step in mean free times, model auto|homogeneous|spatial). Prints
+    /// the model it chose and why, a one-line summary per run and any guard warnings
+    /// (time step or cells too large for the local mean free time or path, too few
+    /// particles per cell). Output depends on the seed only, not on --threads.
+    Dsmc(node::dsmc::DsmcArgs),
     /// Benchmark the MD engine: collisions per CPU-second over whole runs.
     ///
     /// Runs run 0 of each scene (default: the paper scenes) with no observer attached
@@ -36,7 +44,8 @@ pub enum Command {
     /// Analyze recordings: energy vs Haff, a2, fields, collisional averages, summary.
     ///
     /// Reads recordings (--input), or subscribes live (default: gran/data/**) until
-    /// --runs N runs have ended or the bus is idle. In progress: figures come next.
+    /// --runs N runs have ended or the bus is idle; writes CSV tables, summary.json and
+    /// the paper's nine figures (SVG and PNG) per scene and engine.
     Analyze(node::analyze::AnalyzeArgs),
     /// Run the Zenoh router that every node connects to (tcp/127.0.0.1:7447 by default).
     Router(node::router::RouterArgs),
@@ -69,6 +78,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Md(a) => node::md::main(&a),
+        Command::Dsmc(a) => node::dsmc::main(&a),
         Command::Bench(a) => node::bench::main(&a),
         Command::Router(a) => node::router::main(&a),
         Command::Analyze(a) => node::analyze::main(&a),

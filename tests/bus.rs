@@ -145,6 +145,8 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
         &ep,
         "--runs",
         "1",
+        "--every",
+        "0.3",
         "--out",
         live_out.to_str().expect("utf-8"),
     ]);

@@ -41,7 +41,12 @@ fn every_node_file_loads() {
         for scene in &scenes {
             let expected = scene.path.file_stem().unwrap().to_str().unwrap();
             assert_eq!(scene.name, expected, "name of {}", scene.path.display());
-            assert_eq!(scene.engine, EngineKind::Md);
+            let engine = if expected.contains("dsmc") {
+                EngineKind::Dsmc
+            } else {
+                EngineKind::Md
+            };
+            assert_eq!(scene.engine, engine, "engine of {}", scene.path.display());
         }
     }
 }

@@ -5,6 +5,7 @@ mod bus;
 mod bus_faults;
 mod cli;
 mod config_files;
+mod dsmc_physics;
 mod md_physics;
 mod procs;
 mod recordings;

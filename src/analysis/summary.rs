@@ -55,7 +55,11 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
         start.box_side,
         start.restitution,
     );
-    let density = n / (l * l);
+    // The scene's density: for DSMC the simulated particles per area differ from it.
+    let density = serde_json::from_str::<Value>(&start.meta_json)
+        .ok()
+        .and_then(|m| m["density"].as_f64())
+        .unwrap_or(n / (l * l));
     let dtau = start.collision_window;
     let ((tau_star, tau_star_err), (tau_st, tau_st_err)) =
         super::derived::tau_star_and_st(runs, dtau);

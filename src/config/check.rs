@@ -7,11 +7,12 @@ use std::path::Path;
 
 use crate::engine::md::MdKnobs;
 
-use super::raw::{Parsed, RawFile, RawMd, RawOutput, RawScene, RawSuite};
+use super::raw::{Parsed, RawDsmc, RawFile, RawMd, RawOutput, RawScene, RawSuite};
 use super::{
     CLOSE_PACKING_DENSITY, ConfigError, EngineKind, MAX_PARTICLES, MAX_START_PACKING, MIN_BOX_SIDE,
     MULTIPLE_TOLERANCE, Scene,
 };
+use crate::engine::dsmc::{DsmcKnobs, Model as DsmcModel};
 
 /// Formats a user's number for a message: plain, or exponent form when tiny or huge.
 struct Num(f64);
@@ -60,33 +61,29 @@ impl Checker<'_> {
     }
 
     pub(super) fn file(&self, raw: RawFile) -> Checked<Parsed> {
-        if raw.dsmc.is_some() {
-            return Err(self.fail(
-                "dsmc",
-                "[dsmc] is not supported: DSMC is not built yet (it comes in a later issue); \
-                 remove the table"
-                    .into(),
-            ));
-        }
         match raw {
             RawFile {
                 suite: Some(suite),
                 scene: None,
                 md: None,
-                ..
+                dsmc: None,
+                output: None,
             } => self.suite(suite).map(Parsed::Suite),
             RawFile { suite: Some(_), .. } => Err(self.fail(
                 "suite",
-                "a suite file holds only [suite]; found [scene] or [md] as well".into(),
+                "a suite file holds only [suite]; found [scene], [md], [dsmc] or [output] as well"
+                    .into(),
             )),
             RawFile {
                 scene: Some(scene),
                 md,
+                dsmc,
                 output,
                 ..
             } => self
                 .scene(scene, md.unwrap_or_default(), output.unwrap_or_default())
-                .map(Parsed::Scene),
+                .and_then(|sc| self.with_dsmc(sc, dsmc.unwrap_or_default()))
+                .map(|s| Parsed::Scene(Box::new(s))),
             RawFile { md: Some(_), .. } => Err(self.fail(
                 "scene",
                 "[md] given without [scene]; a scene file needs [scene]".into(),
@@ -133,7 +130,61 @@ impl Checker<'_> {
             seed: self.int("scene.seed", raw.seed, 0, i64::MAX)? as u64,
             md: self.knobs(md, geometry.box_side)?,
             full_every: self.full_every(output.full_snapshot_every, snapshot_every)?,
+            record_probability: self
+                .opt_float(
+                    "output.record_probability",
+                    output.record_probability,
+                    |p| p > 0.0 && p <= 1.0,
+                    "in (0, 1]",
+                )?
+                .unwrap_or(1.0),
+            dsmc: DsmcKnobs::default(),
         })
+    }
+
+    /// The `[dsmc]` knobs of a checked scene (simulated particles default to the
+    /// scene's N).
+    fn with_dsmc(&self, mut sc: Scene, raw: RawDsmc) -> Checked<Scene> {
+        let d = DsmcKnobs::default();
+        let particles = raw
+            .particles
+            .map(|n| self.int_value("dsmc.particles", n, 2, i64::from(u32::MAX / 2)))
+            .transpose()?
+            .map_or(sc.particles, |n| n as usize);
+        let model = match raw.model.as_deref() {
+            None | Some("auto") => DsmcModel::Auto,
+            Some("homogeneous") => DsmcModel::Homogeneous,
+            Some("spatial") => DsmcModel::Spatial,
+            Some(other) => {
+                return Err(self.bad(
+                    "dsmc.model",
+                    format!("{other:?}"),
+                    "must be \"auto\", \"homogeneous\" or \"spatial\"",
+                ));
+            }
+        };
+        let cell_size = self
+            .opt_float("dsmc.cell_size", raw.cell_size, |c| c > 0.0, "> 0 lambda_H")?
+            .unwrap_or(d.cell_size);
+        if cell_size > sc.box_mfp {
+            let rule = format!("must be at most the box, {} lambda_H", Num(sc.box_mfp));
+            return Err(self.bad("dsmc.cell_size", Num(cell_size), &rule));
+        }
+        let dt = self
+            .opt_float(
+                "dsmc.dt",
+                raw.dt,
+                |t| t > 0.0 && t <= 10.0,
+                "in (0, 10] mean free times",
+            )?
+            .unwrap_or(d.dt);
+        sc.dsmc = DsmcKnobs {
+            particles,
+            cell_size,
+            dt,
+            model,
+        };
+        Ok(sc)
     }
 
     /// `[output] full_snapshot_every` in snapshot intervals (1 when omitted).

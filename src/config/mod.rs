@@ -29,6 +29,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use crate::engine::dsmc::{DsmcKnobs, DsmcParams};
 use crate::engine::md::{MdKnobs, MdParams};
 
 use check::{Checked, Checker};
@@ -55,7 +56,7 @@ pub const MULTIPLE_TOLERANCE: f64 = 1e-9;
 pub enum EngineKind {
     /// Event-driven molecular dynamics (`"md"`).
     Md,
-    /// Direct simulation Monte Carlo (`"dsmc"`; not built yet).
+    /// Direct simulation Monte Carlo (`"dsmc"`).
     Dsmc,
 }
 
@@ -130,6 +131,11 @@ pub struct Scene {
     /// over `snapshot_every`); above 1, a reduced snapshot (per-cell sums on the 30 x 30
     /// grid) goes out at every snapshot. 1 by default: full dumps only.
     pub full_every: u32,
+    /// Probability with which each collision record is published (`[output]
+    /// record_probability`, default 1); estimators divide by it.
+    pub record_probability: f64,
+    /// DSMC engine settings (`[dsmc]`; simulated particles default to N).
+    pub dsmc: DsmcKnobs,
 }
 
 impl Scene {
@@ -164,6 +170,21 @@ impl Scene {
             snapshot_every: self.snapshot_every,
             seed: self.run_seed(k),
             knobs: self.md,
+        }
+    }
+
+    /// The DSMC parameters of run `k` (`density` sets the collision rate; the
+    /// simulated particle count is `[dsmc] particles`).
+    pub fn dsmc_params(&self, k: u32) -> DsmcParams {
+        DsmcParams {
+            density: self.density,
+            box_side: self.box_side,
+            restitution: self.restitution,
+            warmup_tau: self.warmup_tau,
+            tau_max: self.tau_max,
+            snapshot_every: self.snapshot_every,
+            seed: self.run_seed(k),
+            knobs: self.dsmc,
         }
     }
 
@@ -270,7 +291,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Loaded, ConfigError> {
     let path = path.as_ref();
     let text = read(path)?;
     match parse_file(path, &text)? {
-        Parsed::Scene(scene) => Ok(Loaded::Scene(scene)),
+        Parsed::Scene(scene) => Ok(Loaded::Scene(*scene)),
         Parsed::Suite(list) => load_suite(path, &list).map(Loaded::Suite),
     }
 }
@@ -285,7 +306,7 @@ pub fn load_scenes(path: impl AsRef<Path>) -> Result<Vec<Scene>, ConfigError> {
 pub fn parse_scene(path: impl AsRef<Path>, text: &str) -> Result<Scene, ConfigError> {
     let path = path.as_ref();
     match parse_file(path, text)? {
-        Parsed::Scene(scene) => Ok(scene),
+        Parsed::Scene(scene) => Ok(*scene),
         Parsed::Suite(_) => Err(Checker { path }.fail(
             "suite",
             "[suite] found where a scene file was expected; load it with config::load".into(),
@@ -318,7 +339,7 @@ fn suite_member(suite: &Path, dir: &Path, i: usize, entry: &str) -> Checked<Scen
         checker.bad(&key, format!("{entry:?}"), &rule)
     })?;
     match parse_file(&member, &text)? {
-        Parsed::Scene(scene) => Ok(scene),
+        Parsed::Scene(scene) => Ok(*scene),
         Parsed::Suite(_) => {
             let rule = "is itself a suite; suites do not nest";
             Err(checker.fail(&key, format!("{key} = {entry:?} {rule}")))

@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use serde::Deserialize;
-use serde::de::IgnoredAny;
 
 use super::check::Checker;
 use super::{ConfigError, Scene};
@@ -16,7 +15,7 @@ pub(super) struct RawFile {
     pub(super) scene: Option<RawScene>,
     pub(super) md: Option<RawMd>,
     pub(super) output: Option<RawOutput>,
-    pub(super) dsmc: Option<IgnoredAny>,
+    pub(super) dsmc: Option<RawDsmc>,
     pub(super) suite: Option<RawSuite>,
 }
 
@@ -52,6 +51,16 @@ pub(super) struct RawMd {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawOutput {
     pub(super) full_snapshot_every: Option<f64>,
+    pub(super) record_probability: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDsmc {
+    pub(super) particles: Option<i64>,
+    pub(super) cell_size: Option<f64>,
+    pub(super) dt: Option<f64>,
+    pub(super) model: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -61,7 +70,7 @@ pub(super) struct RawSuite {
 }
 
 pub(super) enum Parsed {
-    Scene(Scene),
+    Scene(Box<Scene>),
     Suite(Vec<String>),
 }
 

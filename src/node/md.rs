@@ -41,7 +41,7 @@ pub struct MdArgs {
 }
 
 /// Forwards everything to two observers; stops when either asks.
-struct Both<'a, A: Observer, B: Observer>(&'a mut A, &'a mut B);
+pub(super) struct Both<'a, A: Observer, B: Observer>(pub(super) &'a mut A, pub(super) &'a mut B);
 
 impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
     fn on_collision(&mut self, c: &crate::engine::CollisionRecord) {
@@ -77,10 +77,10 @@ pub struct Row {
 }
 
 /// Collects the snapshot rows and drives the progress bar.
-struct Collector {
-    rows: Vec<Row>,
-    bar: ProgressBar,
-    start: Instant,
+pub(super) struct Collector {
+    pub(super) rows: Vec<Row>,
+    pub(super) bar: ProgressBar,
+    pub(super) start: Instant,
 }
 
 impl Observer for Collector {
@@ -247,16 +247,8 @@ fn summary_line(scene: &Scene, k: u32, r: &RunReport, wall: f64) -> String {
     )
 }
 
-fn write_outputs(
-    dir: &Path,
-    scene: &Scene,
-    k: u32,
-    r: &RunReport,
-    rows: &[Row],
-    wall: f64,
-) -> anyhow::Result<()> {
-    let dir = dir.join(&scene.name).join("md");
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+/// Writes `DIR/<scene>/<engine>/run-K.csv` (one row per snapshot).
+pub(super) fn write_rows(dir: &Path, k: u32, rows: &[Row]) -> anyhow::Result<()> {
     let csv = dir.join(format!("run-{k}.csv"));
     let mut f = std::io::BufWriter::new(
         std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
@@ -270,7 +262,20 @@ fn write_outputs(
         )?;
     }
     f.flush()
-        .with_context(|| format!("writing {}", csv.display()))?;
+        .with_context(|| format!("writing {}", csv.display()))
+}
+
+fn write_outputs(
+    dir: &Path,
+    scene: &Scene,
+    k: u32,
+    r: &RunReport,
+    rows: &[Row],
+    wall: f64,
+) -> anyhow::Result<()> {
+    let dir = dir.join(&scene.name).join("md");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_rows(&dir, k, rows)?;
     let json = RunJson {
         scene: &scene.name,
         run: k,

@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod bench;
 mod bench_bus;
+pub mod dsmc;
 pub mod files;
 pub mod md;
 mod outputs;

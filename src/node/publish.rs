@@ -128,6 +128,7 @@ pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
         "tau_max": scene.tau_max, "snapshot_every": scene.snapshot_every,
         "collision_window": scene.collision_window, "runs": scene.runs, "seed": scene.seed,
         "run": k, "run_seed": scene.run_seed(k), "md": format!("{:?}", scene.md),
+        "dsmc": format!("{:?}", scene.dsmc), "record_probability": scene.record_probability,
         "full_snapshot_every": scene.snapshot_every * f64::from(scene.full_every),
     });
     RunStart {
@@ -135,12 +136,17 @@ pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
         engine: engine.into(),
         run: k,
         seed: scene.run_seed(k),
-        particles: scene.particles as u32,
+        // DSMC publishes its simulated particles.
+        particles: if engine == "dsmc" {
+            scene.dsmc.particles as u32
+        } else {
+            scene.particles as u32
+        },
         box_side: scene.box_side,
         restitution: scene.restitution,
         snapshot_every: scene.snapshot_every,
         collision_window: scene.collision_window,
-        record_probability: 1.0,
+        record_probability: scene.record_probability,
         software: env!("CARGO_PKG_VERSION").into(),
         meta_json: meta.to_string(),
     }

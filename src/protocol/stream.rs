@@ -6,6 +6,10 @@
 //! [`Sink`]; and [`Audit`], which a receiver feeds with every message of a run to learn
 //! whether anything is missing.
 //!
+//! Collision records are kept with the run start's `record_probability` p (a Bernoulli
+//! subsample drawn from the stream's own random stream, seeded by the run seed, so
+//! the same run gives the same records); batches carry p and the full count.
+//!
 //! Sequence numbers: one counter for a run's data messages (run start, snapshots,
 //! collision batches, run end), contiguous from 0; status messages count separately.
 
@@ -42,6 +46,9 @@ pub struct RunStream<S: Sink> {
     /// reduced snapshot ([`Cells`]) goes out at every snapshot.
     full_every: i64,
     box_side: f64,
+    /// Keep each collision record with this probability (its own random stream).
+    keep: f64,
+    sampler: rand_xoshiro::Xoshiro256PlusPlus,
     records: Vec<u8>,
     interval_collisions: u64,
     last: Option<(i64, f64, u64)>,
@@ -65,6 +72,10 @@ impl<S: Sink> RunStream<S> {
             every: start.snapshot_every,
             full_every: 1,
             box_side: start.box_side,
+            keep: start.record_probability,
+            sampler: rand::SeedableRng::seed_from_u64(crate::config::splitmix64(
+                start.seed ^ 0x5EED_5A3F_1E00_0001,
+            )),
             records: Vec::new(),
             interval_collisions: 0,
             last: None,
@@ -129,7 +140,7 @@ impl<S: Sink> RunStream<S> {
             let body = CollisionBatch {
                 interval,
                 time0,
-                probability: 1.0,
+                probability: self.keep,
                 collisions: self.interval_collisions,
                 part: part as u32,
                 parts: parts as u32,
@@ -226,9 +237,15 @@ fn wall_ns() -> u64 {
 
 impl<S: Sink> Observer for RunStream<S> {
     fn on_collision(&mut self, c: &CollisionRecord) {
+        self.interval_collisions += 1;
+        if self.keep < 1.0 {
+            let u = (rand::Rng::next_u64(&mut self.sampler) >> 11) as f64 / (1u64 << 53) as f64;
+            if u >= self.keep {
+                return;
+            }
+        }
         let time0 = self.last.map_or(0.0, |(_, t, _)| t);
         WireRecord::from_engine(c, time0).write(&mut self.records);
-        self.interval_collisions += 1;
     }
 
     fn on_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Control {

@@ -8,7 +8,6 @@
 use super::cells::{Grid, NONE};
 use glam::DVec2;
 use rand::{RngExt, SeedableRng};
-use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// The random start could not be built.
@@ -85,15 +84,7 @@ fn free(grid: &Grid, pos: &[DVec2], p: DVec2, l: f64) -> bool {
 }
 
 fn velocities(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<DVec2> {
-    let mut vel: Vec<DVec2> = (0..n)
-        .map(|_| DVec2::new(rng.sample(StandardNormal), rng.sample(StandardNormal)))
-        .collect();
-    let mean = vel.iter().copied().sum::<DVec2>() / n as f64;
-    vel.iter_mut().for_each(|v| *v -= mean);
-    let ke: f64 = vel.iter().map(|v| 0.5 * v.length_squared()).sum();
-    let k = (n as f64 / ke).sqrt();
-    vel.iter_mut().for_each(|v| *v *= k);
-    vel
+    crate::engine::maxwellian(rng, n)
 }
 
 #[cfg(test)]

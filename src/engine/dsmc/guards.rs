@@ -1,0 +1,133 @@
+//! Where DSMC stops being a solution of the Boltzmann equation, checked at every
+//! snapshot.
+//!
+//! Owns the three warnings (each reported once, with the tau it first fired at):
+//! - **time step**: dt above [`MAX_DT_OVER_MFT`] of the local mean free time
+//!   1 / (2 n_l sigma sqrt(pi T_l)) somewhere;
+//! - **cell size**: a cell side above the local mean free path 1 / (2 sqrt 2 n_l sigma)
+//!   somewhere (this happens inside clusters);
+//! - **few particles**: fewer than [`MIN_PER_CELL`] simulated particles per cell on
+//!   average (checked once, at the start).
+//!
+//! "Local" means a patch of k x k collision cells holding [`PATCH_PARTICLES`] simulated
+//! particles on average: n_l is its real density and T_l its temperature about its own
+//! mean velocity. Single cells would do, but their Poisson noise (a cell of 8 holds 20
+//! now and then) fires the guards in a homogeneous gas.
+//!
+//! Immediate re-collisions of a pair are counted by the collision step.
+
+use super::params::DsmcParams;
+use super::state::State;
+
+/// Largest safe dt over the local mean free time.
+pub const MAX_DT_OVER_MFT: f64 = 0.5;
+/// Fewest simulated particles per cell, on average, for a sound collision sample.
+pub const MIN_PER_CELL: f64 = 5.0;
+/// Simulated particles per guard patch, on average (Poisson noise 10 %).
+pub const PATCH_PARTICLES: f64 = 100.0;
+
+/// The guards of one run.
+#[derive(Debug, Clone)]
+pub struct Guards {
+    density: f64,
+    f_n: f64,
+    cell_area: f64,
+    cell_side: f64,
+    spatial: bool,
+    patch: usize,
+    dt: Option<(f64, f64)>,
+    cell: Option<(f64, f64)>,
+    few: Option<f64>,
+}
+
+impl Guards {
+    /// The guards of a run of `p` on `side`^2 cells.
+    pub fn new(p: &DsmcParams, side: usize) -> Self {
+        let cell_side = p.box_side / side as f64;
+        let per_cell = p.knobs.particles as f64 / (side * side) as f64;
+        Self {
+            density: p.density,
+            f_n: p.density * p.box_side * p.box_side / p.knobs.particles as f64,
+            cell_area: cell_side * cell_side,
+            cell_side,
+            spatial: side > 1,
+            patch: ((PATCH_PARTICLES / per_cell).sqrt().ceil() as usize).clamp(1, side),
+            dt: None,
+            cell: None,
+            few: (side > 1 && per_cell < MIN_PER_CELL).then_some(per_cell),
+        }
+    }
+
+    /// Checks the state at a snapshot (scaled dt `dt`, scaled T of 1).
+    pub fn check(&mut self, st: &State, dt: f64, tau: f64) {
+        let (worst_dt, worst_cell) = if self.spatial {
+            self.worst(st, dt)
+        } else {
+            // One cell: the local values are the global ones.
+            let nu = 2.0 * self.density * std::f64::consts::PI.sqrt();
+            (dt * nu, 0.0)
+        };
+        if worst_dt > MAX_DT_OVER_MFT && self.dt.is_none() {
+            self.dt = Some((tau, worst_dt));
+        }
+        if worst_cell > 1.0 && self.cell.is_none() {
+            self.cell = Some((tau, worst_cell));
+        }
+    }
+
+    /// The largest dt / local mean free time and cell side / local mean free path.
+    fn worst(&self, st: &State, dt: f64) -> (f64, f64) {
+        let side = st.cells.side;
+        let k = self.patch;
+        let mut worst = (0.0f64, 0.0f64);
+        for py in (0..side).step_by(k) {
+            for px in (0..side).step_by(k) {
+                let (mut n, mut sv, mut s2, mut cells) = (0.0, glam::DVec2::ZERO, 0.0, 0.0);
+                for cy in py..(py + k).min(side) {
+                    for cx in px..(px + k).min(side) {
+                        let c = cy * side + cx;
+                        let (a, b) = (st.cells.start[c] as usize, st.cells.start[c + 1] as usize);
+                        cells += 1.0;
+                        n += (b - a) as f64;
+                        for q in &st.p[a..b] {
+                            sv += q.v;
+                            s2 += q.v.length_squared();
+                        }
+                    }
+                }
+                if n < 2.0 {
+                    continue;
+                }
+                let t = ((s2 - sv.length_squared() / n) / (2.0 * (n - 1.0))).max(0.0);
+                let nl = n * self.f_n / (cells * self.cell_area);
+                let nu = 2.0 * nl * (std::f64::consts::PI * t).sqrt();
+                worst.0 = worst.0.max(dt * nu);
+                worst.1 = worst
+                    .1
+                    .max(self.cell_side * 2.0 * std::f64::consts::SQRT_2 * nl);
+            }
+        }
+        worst
+    }
+
+    /// The warnings so far.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Some(per) = self.few {
+            w.push(format!(
+                "few particles: {per:.1} simulated particles per cell on average (below {MIN_PER_CELL}); collision statistics are poor"
+            ));
+        }
+        if let Some((tau, r)) = self.dt {
+            w.push(format!(
+                "time step: from tau = {tau:.1}, dt reached {r:.2} local mean free times in some cell (above {MAX_DT_OVER_MFT})"
+            ));
+        }
+        if let Some((tau, r)) = self.cell {
+            w.push(format!(
+                "cell size: from tau = {tau:.1}, a cell side reached {r:.2} local mean free paths (above 1)"
+            ));
+        }
+        w
+    }
+}

@@ -1,0 +1,206 @@
+//! `gran-node dsmc`: run the DSMC engine on a scene, publish it, summarise each run.
+//!
+//! Owns: the DSMC process: the thread pool (`--threads`; results do not depend on it),
+//! the model choice printed before each run, progress on a terminal, a one-line summary
+//! per run with the guard warnings, and (with `--out`) a per-snapshot CSV and a JSON
+//! report.
+
+use super::md::{Both, Collector};
+use super::{load, progress, publish, runs_of};
+use crate::cli::SceneArgs;
+use crate::config::{EngineKind, Scene};
+use crate::engine::dsmc::{Dsmc, DsmcReport, Model, Outcome};
+use crate::transport::{Mode, TransportArgs};
+use anyhow::Context;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+use zenoh::Wait;
+
+/// Arguments of `gran-node dsmc`.
+#[derive(Debug, clap::Args)]
+pub struct DsmcArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Write DIR/<scene>/dsmc/run-K.csv and run-K.json for every run.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Do not publish: run without a router (summary and --out files only).
+    #[arg(long)]
+    offline: bool,
+    /// Before the first run, wait for these roles to be up (e.g. record,analyze).
+    #[arg(long, value_delimiter = ',', value_name = "ROLES")]
+    wait_for: Vec<String>,
+    /// Encoded messages that may wait for the publishing thread, in MiB.
+    #[arg(long, default_value_t = 64, value_name = "MIB")]
+    queue_mib: usize,
+    /// Worker threads (default: one per core). The output does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    #[command(flatten)]
+    transport: TransportArgs,
+}
+
+/// The JSON report of one run.
+#[derive(Debug, Serialize)]
+struct RunJson<'a> {
+    scene: &'a str,
+    run: u32,
+    seed: u64,
+    model: &'a str,
+    model_reason: &'a str,
+    particles: usize,
+    cells_per_side: usize,
+    outcome: &'a str,
+    collisions: u64,
+    steps: u64,
+    tau: f64,
+    time: f64,
+    temperature: f64,
+    recollisions: u64,
+    warnings: &'a [String],
+    wall_seconds: f64,
+    particle_steps_per_second: f64,
+    collisions_per_second: f64,
+}
+
+/// Runs `gran-node dsmc`.
+pub fn main(a: &DsmcArgs) -> anyhow::Result<ExitCode> {
+    let scenes = load(&a.scene.scene, EngineKind::Dsmc)?;
+    let plan = scenes
+        .iter()
+        .map(|s| Ok((s, runs_of(s, a.scene.run)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("starting the worker threads")?;
+    let session = if a.offline {
+        None
+    } else {
+        Some(a.transport.open(Mode::Client)?)
+    };
+    let watch = match &session {
+        Some(s) => super::wait_for_roles(s, &a.wait_for)?,
+        None => None,
+    };
+    for (scene, runs) in plan {
+        for k in runs {
+            let bus = session
+                .as_ref()
+                .map(|s| (s, watch.clone(), a.queue_mib << 20));
+            pool.install(|| run_one(scene, k, a.out.as_deref(), bus))?;
+        }
+    }
+    if let Some(s) = session {
+        s.close().wait().ok();
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn model_name(m: Model) -> &'static str {
+    match m {
+        Model::Auto => "auto",
+        Model::Homogeneous => "homogeneous",
+        Model::Spatial => "spatial",
+    }
+}
+
+/// Runs replica `k`, publishing it on the bus if given.
+fn run_one(
+    scene: &Scene,
+    k: u32,
+    out: Option<&Path>,
+    bus: Option<(&zenoh::Session, Option<super::Watch>, usize)>,
+) -> anyhow::Result<()> {
+    let p = scene.dsmc_params(k);
+    let mut dsmc = Dsmc::new(p);
+    let (model, why) = dsmc.model().clone();
+    eprintln!("{} run {k}: DSMC model {}", scene.name, why);
+    let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
+    let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
+    let start = Instant::now();
+    let mut c = Collector {
+        rows: Vec::new(),
+        bar,
+        start,
+    };
+    let report = match bus {
+        None => dsmc.run(&mut c),
+        Some((s, watch, queue)) => {
+            let mut stream = publish::stream(s, scene, "dsmc", k, watch, queue)?;
+            let report = dsmc.run(&mut Both(&mut c, &mut stream));
+            let code = u8::from(report.outcome == Outcome::Stopped);
+            let sink = stream.finish(code, report.collisions, 0.0, &report.warnings.join("; "))?;
+            sink.close()
+                .with_context(|| format!("{} run {k}", scene.name))?;
+            report
+        }
+    };
+    c.bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    println!("{}", summary_line(scene, k, &report, model, wall));
+    for w in &report.warnings {
+        eprintln!("gran-node: warning: {} run {k}: {w}", scene.name);
+    }
+    if let Some(dir) = out {
+        let dir = dir.join(&scene.name).join("dsmc");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        super::md::write_rows(&dir, k, &c.rows)?;
+        let json = RunJson {
+            scene: &scene.name,
+            run: k,
+            seed: scene.run_seed(k),
+            model: model_name(model),
+            model_reason: &why,
+            particles: p.knobs.particles,
+            cells_per_side: report.cells_per_side,
+            outcome: outcome_name(report.outcome),
+            collisions: report.collisions,
+            steps: report.steps,
+            tau: report.tau,
+            time: report.time,
+            temperature: report.temperature,
+            recollisions: report.recollisions,
+            warnings: &report.warnings,
+            wall_seconds: wall,
+            particle_steps_per_second: report.steps as f64 * p.knobs.particles as f64 / wall,
+            collisions_per_second: report.collisions as f64 / wall,
+        };
+        let path = dir.join(format!("run-{k}.json"));
+        std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn outcome_name(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Completed => "completed",
+        Outcome::Stopped => "stopped",
+    }
+}
+
+fn summary_line(scene: &Scene, k: u32, r: &DsmcReport, model: Model, wall: f64) -> String {
+    let n = scene.dsmc.particles as f64;
+    format!(
+        "{} run {k} (seed {}): {} at tau {:.3}, {} model, {} particles, {} collisions in {} \
+         steps, T = {:.4e}, re-collisions {}, warnings {}, {:.1} s, {:.1} M particle-steps/s",
+        scene.name,
+        scene.run_seed(k),
+        outcome_name(r.outcome),
+        r.tau,
+        model_name(model),
+        scene.dsmc.particles,
+        r.collisions,
+        r.steps,
+        r.temperature,
+        r.recollisions,
+        r.warnings.len(),
+        wall,
+        r.steps as f64 * n / wall.max(1e-9) / 1e6
+    )
+}
