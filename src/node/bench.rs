@@ -17,9 +17,10 @@ use std::time::Instant;
 /// Arguments of `gran-node bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Scene or suite files to benchmark (run 0 of each scene).
-    #[arg(long = "scene", short = 's', value_name = "FILE", default_values = [
-        "nodes/paper-md-n0.05.toml", "nodes/paper-md-n0.0125.toml"])]
+    /// Scene or suite files to benchmark (run 0 of each scene). Default: the MD paper
+    /// scenes (nodes/paper-md-n0.05.toml and nodes/paper-md-n0.0125.toml), or
+    /// nodes/paper-dsmc.toml with --dsmc.
+    #[arg(long = "scene", short = 's', value_name = "FILE")]
     scenes: Vec<PathBuf>,
     /// Override the length of the inelastic part (tau).
     #[arg(long, value_name = "TAU")]
@@ -35,6 +36,13 @@ pub struct BenchArgs {
     /// and replay throughput) on run 0 of the first scene.
     #[arg(long)]
     bus: bool,
+    /// Instead: the DSMC benchmark on run 0 of the first scene (default
+    /// nodes/paper-dsmc.toml when no --scene is given), on 1 thread and on --threads.
+    #[arg(long)]
+    dsmc: bool,
+    /// Threads for the DSMC benchmark's parallel run (default: one per core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     /// Instead: time the analysis of this recording (collision records/s and snapshot
     /// particle rows/s), to compare with the time the engine took to produce it.
     #[arg(long, value_name = "FILE")]
@@ -78,15 +86,30 @@ impl BenchRow {
 
 /// Runs `gran-node bench`.
 pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let defaults: &[&str] = if a.dsmc {
+        &["nodes/paper-dsmc.toml"]
+    } else {
+        &["nodes/paper-md-n0.05.toml", "nodes/paper-md-n0.0125.toml"]
+    };
+    let scenes: Vec<PathBuf> = if a.scenes.is_empty() {
+        defaults.iter().map(PathBuf::from).collect()
+    } else {
+        a.scenes.clone()
+    };
     if a.bus {
-        super::bench_bus::run(&a.scenes[0])?;
+        super::bench_bus::run(&scenes[0])?;
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(f) = &a.analyze {
         return bench_analyze(f);
     }
+    if a.dsmc {
+        let threads = a.threads.unwrap_or_else(rayon::current_num_threads);
+        super::bench_dsmc::run(&scenes[0], a.tau_max, threads)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut rows = Vec::new();
-    for path in &a.scenes {
+    for path in &scenes {
         for mut scene in load(path, EngineKind::Md)? {
             if let Some(t) = a.tau_max {
                 scene.tau_max = t;

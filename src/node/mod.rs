@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod bench;
 mod bench_bus;
+mod bench_dsmc;
 pub mod dsmc;
 pub mod files;
 pub mod md;
