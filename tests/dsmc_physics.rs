@@ -100,6 +100,7 @@ fn elastic_gas_collides_at_boltzmanns_rate_and_stays_maxwellian() {
     let b = s.rows.last().expect("end");
     let rate = 2.0 * (b.4 - a.4) as f64 / (20_000.0 * (b.3 - a.3));
     let want = theory::boltzmann_collision_frequency(p.density, 1.0);
+    eprintln!("DSMC elastic: rate / Boltzmann {}", rate / want);
     assert!((rate / want - 1.0).abs() < 0.005, "rate {rate} vs {want}");
     assert!((r.temperature - 1.0).abs() < 1e-9, "T {}", r.temperature);
     // a2 over tau in [5, 20]: per-snapshot SE sqrt(20/N)/2 = 0.016, 16 snapshots.
@@ -121,6 +122,7 @@ fn elastic_gas_collides_at_boltzmanns_rate_and_stays_maxwellian() {
     }
     let e = 20_000.0 / 20.0;
     let chi2: f64 = bins.iter().map(|o| (o - e) * (o - e) / e).sum();
+    eprintln!("DSMC elastic: a2 {m}, chi2 {chi2} (19 dof)");
     assert!(chi2 < 43.8, "chi2 {chi2} of {bins:?}");
 }
 
@@ -238,6 +240,7 @@ fn the_spatial_model_below_l_c_stays_homogeneous() {
     let ideal = theory::delta_el_ideal(200_000, 900);
     let late: Vec<f64> = s.delta.iter().rev().take(20).copied().collect();
     let (m, _) = mean_se(&late);
+    eprintln!("DSMC spatial below L_c: delta / ideal {}", m / ideal);
     assert!((m / ideal - 1.0).abs() < 0.03, "delta {m} vs {ideal}");
 }
 
@@ -289,16 +292,17 @@ impl gran_node::protocol::stream::Sink for &mut Msgs {
     }
 }
 
-/// tau* of 3 runs of the unstable box (L = 80 lambda_H, 2e5 particles) with cells of
-/// `cell` lambda_H, through the wire format and the analysis.
-fn tau_star_with_cells(cell: f64) -> (Option<f64>, Option<f64>) {
+/// The unstable box (L = 80 lambda_H, 2e5 particles) with cells of `cell` lambda_H, 3
+/// runs through the wire format and the analysis: tau* (the summary's rule) and each
+/// run's clustering onset, the first tau at which delta/delta_el reaches 3.
+fn unstable_with_cells(cell: f64) -> (Option<f64>, Vec<f64>) {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("u.toml");
     std::fs::write(
         &path,
         format!(
             "[scene]\nname = \"u\"\nengine = \"dsmc\"\ndensity = 0.05\nbox_mfp = 80.0\n\
-             restitution = 0.9\nwarmup_tau = 5.0\ntau_max = 120.0\nsnapshot_every = 1.0\n\
+             restitution = 0.9\nwarmup_tau = 5.0\ntau_max = 90.0\nsnapshot_every = 1.0\n\
              collision_window = 5.0\nruns = 3\nseed = 3\n[dsmc]\nparticles = 200000\n\
              cell_size = {cell}\ndt = 0.15\n[output]\nfull_snapshot_every = 10.0\n\
              record_probability = 0.0625\n"
@@ -325,17 +329,37 @@ fn tau_star_with_cells(cell: f64) -> (Option<f64>, Option<f64>) {
     let groups = an.groups();
     let runs = &groups[&("u".to_string(), "dsmc".to_string())];
     let s = gran_node::analysis::summary::summary("u", "dsmc", runs);
-    eprintln!("cells {cell}: {s}");
-    (s["tau_star"].as_f64(), s["s_n"].as_f64())
+    let onsets: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| {
+            let el = r.elastic_mean(|s| s.delta)?;
+            r.rows
+                .values()
+                .find(|x| x.tau > 0.0 && x.stats.delta / el >= 3.0)
+                .map(|x| x.tau)
+        })
+        .collect();
+    eprintln!(
+        "cells {cell}: tau* {}, tau_st {}, s_n {}, clustering onsets {onsets:?}",
+        s["tau_star"], s["tau_st"], s["s_n"]
+    );
+    (s["tau_star"].as_f64(), onsets)
 }
 
 #[test]
-fn cells_of_four_mean_free_paths_shift_tau_star() {
-    // Measured: tau* = 53 with cells of 0.5 lambda_H, 45 with 4 lambda_H (jackknife SE
-    // about 1): collisions between particles 4 mean free paths apart are a numerical
-    // viscosity that changes how the shear instability develops.
-    let (fine, _) = tau_star_with_cells(0.5);
-    let (coarse, _) = tau_star_with_cells(4.0);
-    let (fine, coarse) = (fine.expect("tau* (0.5)"), coarse.expect("tau* (4)"));
-    assert!(fine - coarse >= 5.0, "tau* {fine} (0.5) vs {coarse} (4)");
+fn cells_of_four_mean_free_paths_delay_the_clustering() {
+    // Collisions between particles up to 4 mean free paths apart act as a numerical
+    // viscosity, which slows the shear instability that drives the clustering.
+    let (_, fine) = unstable_with_cells(0.5);
+    let (_, coarse) = unstable_with_cells(4.0);
+    assert!(fine.len() == 3 && coarse.len() == 3, "{fine:?} {coarse:?}");
+    // Run k of both starts from the same state (same seed: the cell size does not enter
+    // the start), so compare pairwise: the delay's mean over three standard errors of
+    // its spread. Measured: delays of 5, 9 and 4 tau (mean 6.0, SE 1.5).
+    let delays: Vec<f64> = coarse.iter().zip(&fine).map(|(c, f)| c - f).collect();
+    let (d, de) = mean_se(&delays);
+    assert!(
+        d > 3.0 * de,
+        "clustering delay {d} +- {de} ({fine:?} vs {coarse:?})"
+    );
 }

@@ -46,6 +46,8 @@ pub struct ChunkOut {
 pub struct Chunk<'a> {
     /// The chunk's particles.
     pub p: &'a mut [P],
+    /// Index of the chunk's first particle in the whole array.
+    pub offset: usize,
     /// Offsets of the chunk's cells into these slices (len cells + 1, from 0).
     pub start: Vec<usize>,
     /// Per-cell g_max (scaled units).
@@ -167,6 +169,7 @@ mod tests {
         let (e0, p0) = (e(&p), p.iter().map(|q| q.v).sum::<DVec2>());
         let mut chunk = Chunk {
             p: &mut p,
+            offset: 0,
             start: vec![0, 3],
             gmax: &mut gmax,
             carry: &mut carry,

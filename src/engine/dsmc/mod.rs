@@ -192,17 +192,13 @@ impl Dsmc {
 
     fn step(&mut self, obs: &mut impl Observer) {
         let dt = self.dt();
-        match self.model.0 {
-            Model::Spatial => self.st.stream_and_sort(dt, self.pending),
-            _ => self.st.scale_velocities(self.pending),
-        }
-        self.pending = 1.0;
         let alpha = if self.switch.is_some() {
             self.p.restitution
         } else {
             1.0
         };
-        let outs = self.collide(dt, alpha, obs.wants_collisions());
+        let spatial = self.model.0 == Model::Spatial;
+        let (outs, counts, ranges) = self.collide_and_stream(dt, alpha, obs.wants_collisions());
         let t_mid = self.time + 0.5 * dt / self.vscale;
         let mut loss = 0.0;
         for out in &outs {
@@ -218,58 +214,79 @@ impl Dsmc {
         }
         self.time += dt / self.vscale;
         self.steps += 1;
-        // Scaled T was 1 at the step start; bring it back to 1 in the next pass.
+        // Scaled T was 1 at the step start: rescale back to 1 while sorting (or at once,
+        // for the homogeneous model).
         let t_s = 1.0 - loss / self.n;
-        self.pending = 1.0 / t_s.sqrt();
+        let f = 1.0 / t_s.sqrt();
         self.vscale *= t_s.sqrt();
+        if spatial {
+            self.st.scatter(counts, &ranges, f);
+        } else {
+            self.st.scale_velocities(f);
+        }
         if self.switch.is_none() && self.tau() >= 0.0 {
             self.switch = Some(self.collisions);
         }
     }
 
-    /// The chunks of cells, each with its particle range, in order.
-    fn chunks(&mut self) -> Vec<Chunk<'_>> {
-        let cells = self.gmax.len();
-        let start = &self.st.cells.start;
-        let mut p = &mut self.st.p[..];
-        let (mut gmax, mut carry) = (&mut self.gmax[..], &mut self.carry[..]);
-        let mut out = Vec::with_capacity(cells.div_ceil(CHUNK_CELLS));
-        for c0 in (0..cells).step_by(CHUNK_CELLS) {
-            let c1 = (c0 + CHUNK_CELLS).min(cells);
-            let a = start[c0] as usize;
-            let (p0, p1) = std::mem::take(&mut p).split_at_mut(start[c1] as usize - a);
-            let (g0, g1) = std::mem::take(&mut gmax).split_at_mut(c1 - c0);
-            let (k0, k1) = std::mem::take(&mut carry).split_at_mut(c1 - c0);
-            (p, gmax, carry) = (p1, g1, k1);
-            out.push(Chunk {
-                p: p0,
-                start: start[c0..=c1].iter().map(|&s| s as usize - a).collect(),
-                gmax: g0,
-                carry: k0,
-            });
-        }
-        out
-    }
-
-    fn collide(&mut self, dt: f64, alpha: f64, record: bool) -> Vec<ChunkOut> {
+    /// Collides every cell and (spatial model) streams each chunk's particles right
+    /// after, while they are in cache, counting them into their new cells. Chunks are
+    /// grouped into one consecutive block per thread; the blocks return their chunks'
+    /// results in order, their per-cell counts and their particle ranges.
+    fn collide_and_stream(&mut self, dt: f64, alpha: f64, record: bool) -> Pass {
+        let cells_n = self.gmax.len();
         let area = (self.p.box_side / self.st.cells.side as f64).powi(2);
         let f_n = self.p.density * self.p.box_side * self.p.box_side / self.n;
         let coef = 0.5 * f_n * 2.0 * dt / area;
         let (seed, step) = (self.p.seed, self.steps);
-        let mut chunks = self.chunks();
-        chunks
-            .par_iter_mut()
-            .enumerate()
-            .map(|(k, c)| {
-                let s = StepConst {
-                    coef,
-                    alpha,
-                    seed: mix(seed, step, k as u64),
-                    record,
-                };
-                collide::collide(c, s)
+        let spatial = self.model.0 == Model::Spatial;
+        let units = dt * self.st.cells.units();
+        let grid = &self.st.cells;
+        let chunks = chunks(&mut self.st.p, &grid.start, &mut self.gmax, &mut self.carry);
+        let blocks = rayon::current_num_threads()
+            .clamp(1, 64)
+            .min(chunks.len().max(1));
+        let per = chunks.len().div_ceil(blocks).max(1);
+        let mut groups: Vec<Vec<(usize, Chunk<'_>)>> = Vec::new();
+        for (k, c) in chunks.into_iter().enumerate() {
+            if k % per == 0 {
+                groups.push(Vec::with_capacity(per));
+            }
+            if let Some(g) = groups.last_mut() {
+                g.push((k, c));
+            }
+        }
+        let done: Vec<(Vec<ChunkOut>, Vec<u32>, (usize, usize))> = groups
+            .into_par_iter()
+            .map(|group| {
+                let mut h = if spatial { vec![0u32; cells_n] } else { vec![] };
+                let mut outs = Vec::with_capacity(group.len());
+                let first = group.first().map_or(0, |(_, c)| c.offset);
+                let mut end = first;
+                for (k, mut c) in group {
+                    let s = StepConst {
+                        coef,
+                        alpha,
+                        seed: mix(seed, step, k as u64),
+                        record,
+                    };
+                    outs.push(collide::collide(&mut c, s));
+                    if spatial {
+                        state::stream_block(c.p, &mut h, units, grid);
+                    }
+                    end = c.offset + c.p.len();
+                }
+                (outs, h, (first, end))
             })
-            .collect()
+            .collect();
+        let mut outs = Vec::with_capacity(cells_n.div_ceil(CHUNK_CELLS));
+        let (mut counts, mut ranges) = (Vec::new(), Vec::new());
+        for (o, h, r) in done {
+            outs.extend(o);
+            counts.push(h);
+            ranges.push(r);
+        }
+        (outs, counts, ranges)
     }
 
     fn record(&self, h: &collide::Hit, time: f64, alpha: f64) -> CollisionRecord {
@@ -332,6 +349,38 @@ impl Dsmc {
     pub fn momentum(&self) -> DVec2 {
         self.st.momentum() * self.vscale * self.pending
     }
+}
+
+/// What one collision pass returns: the chunks' results in order, and the per-block
+/// cell counts and particle ranges of the sort that follows.
+type Pass = (Vec<ChunkOut>, Vec<Vec<u32>>, Vec<(usize, usize)>);
+
+/// The chunks of cells, each with its particle range, in order.
+fn chunks<'a>(
+    p: &'a mut [state::P],
+    start: &[u32],
+    gmax: &'a mut [f64],
+    carry: &'a mut [f64],
+) -> Vec<Chunk<'a>> {
+    let cells = gmax.len();
+    let (mut p, mut gmax, mut carry) = (p, gmax, carry);
+    let mut out = Vec::with_capacity(cells.div_ceil(CHUNK_CELLS));
+    for c0 in (0..cells).step_by(CHUNK_CELLS) {
+        let c1 = (c0 + CHUNK_CELLS).min(cells);
+        let a = start[c0] as usize;
+        let (p0, p1) = std::mem::take(&mut p).split_at_mut(start[c1] as usize - a);
+        let (g0, g1) = std::mem::take(&mut gmax).split_at_mut(c1 - c0);
+        let (k0, k1) = std::mem::take(&mut carry).split_at_mut(c1 - c0);
+        (p, gmax, carry) = (p1, g1, k1);
+        out.push(Chunk {
+            p: p0,
+            offset: a,
+            start: start[c0..=c1].iter().map(|&s| s as usize - a).collect(),
+            gmax: g0,
+            carry: k0,
+        });
+    }
+    out
 }
 
 /// The seed of chunk `k` at step `step`.

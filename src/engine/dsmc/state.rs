@@ -111,8 +111,7 @@ impl State {
     }
 
     /// Multiplies every velocity by `f`, moves every particle by `v dt` (periodic) and
-    /// sorts by cell, stably. A stable sort by cell has one result, so the split into
-    /// per-thread blocks (histograms, then a scatter) does not change the output.
+    /// sorts by cell (used at the start; steps stream inside the collision pass).
     pub fn stream_and_sort(&mut self, dt: f64, f: f64) {
         let n = self.p.len();
         let cells = self.cells.count();
@@ -120,19 +119,31 @@ impl State {
         let per = n.div_ceil(blocks).max(1);
         let step = dt * self.cells.units();
         let grid = &self.cells;
-        let mut offsets: Vec<Vec<u32>> = self
+        let counts: Vec<Vec<u32>> = self
             .p
             .par_chunks_mut(per)
             .map(|ps| {
                 let mut h = vec![0u32; cells];
-                stream_block(ps, &mut h, step, f, grid);
+                stream_block(ps, &mut h, step, grid);
                 h
             })
             .collect();
+        let ranges = (0..counts.len())
+            .map(|b| (b * per, ((b + 1) * per).min(n)))
+            .collect::<Vec<_>>();
+        self.scatter(counts, &ranges, f);
+    }
+
+    /// Sorts the particles by the cells they are now in, stably, multiplying their
+    /// velocities by `f`. `counts[b]` is the per-cell count of the particles in
+    /// `ranges[b]` (consecutive ranges covering all particles, in order). A stable sort
+    /// by cell has one result, so how the ranges were cut does not change the output.
+    pub fn scatter(&mut self, mut counts: Vec<Vec<u32>>, ranges: &[(usize, usize)], f: f64) {
+        let cells = self.cells.count();
         let mut at = 0u32;
         for c in 0..cells {
             self.cells.start[c] = at;
-            for h in offsets.iter_mut() {
+            for h in counts.iter_mut() {
                 let count = h[c];
                 h[c] = at;
                 at += count;
@@ -141,18 +152,20 @@ impl State {
         self.cells.start[cells] = at;
         let dst = Dst(self.spare.as_mut_ptr());
         let (src, grid) = (&self.p, &self.cells);
-        offsets.par_iter_mut().enumerate().for_each(|(b, next)| {
-            let (a, e) = (b * per, ((b + 1) * per).min(n));
-            for &q in &src[a..e] {
-                let q = P { v: q.v * f, ..q };
-                let c = grid.of(q.x, q.y);
-                let to = next[c] as usize;
-                next[c] += 1;
-                // SAFETY: `to` < n, and every destination index is handed out exactly
-                // once over all blocks (their offset ranges are disjoint).
-                unsafe { dst.put(to, q) };
-            }
-        });
+        counts
+            .par_iter_mut()
+            .zip(ranges)
+            .for_each(|(next, &(a, e))| {
+                for &q in &src[a..e] {
+                    let q = P { v: q.v * f, ..q };
+                    let c = grid.of(q.x, q.y);
+                    let to = next[c] as usize;
+                    next[c] += 1;
+                    // SAFETY: `to` < n, and every destination index is handed out exactly
+                    // once over all ranges (their offset ranges are disjoint).
+                    unsafe { dst.put(to, q) };
+                }
+            });
         std::mem::swap(&mut self.p, &mut self.spare);
     }
 
@@ -186,15 +199,14 @@ impl State {
     }
 }
 
-/// Moves a block of particles (`step` = dt in fixed-point units per sigma) and
-/// counts them into their new cells.
-fn stream_block(ps: &mut [P], h: &mut [u32], step: f64, f: f64, grid: &Cells) {
-    // The velocities are multiplied by f in the scatter, which rewrites them anyway.
-    let fs = f * step;
+/// Moves a block of particles by `v * step` (`step` = dt in fixed-point units per
+/// sigma) and counts them into their new cells.
+#[inline]
+pub fn stream_block(ps: &mut [P], h: &mut [u32], step: f64, grid: &Cells) {
     for q in ps.iter_mut() {
         // Truncation to u32 is the periodic wrap (modulo 2^32 = one box).
-        q.x = q.x.wrapping_add((q.v.x * fs) as i64 as u32);
-        q.y = q.y.wrapping_add((q.v.y * fs) as i64 as u32);
+        q.x = q.x.wrapping_add((q.v.x * step) as i64 as u32);
+        q.y = q.y.wrapping_add((q.v.y * step) as i64 as u32);
         h[grid.of(q.x, q.y)] += 1;
     }
 }
