@@ -256,7 +256,7 @@ impl Dsmc {
                 g.push((k, c));
             }
         }
-        let done: Vec<(Vec<ChunkOut>, Vec<u32>, (usize, usize))> = groups
+        let done: Vec<Block> = groups
             .into_par_iter()
             .map(|group| {
                 let mut h = if spatial { vec![0u32; cells_n] } else { vec![] };
@@ -354,6 +354,9 @@ impl Dsmc {
 /// What one collision pass returns: the chunks' results in order, and the per-block
 /// cell counts and particle ranges of the sort that follows.
 type Pass = (Vec<ChunkOut>, Vec<Vec<u32>>, Vec<(usize, usize)>);
+
+/// One block's results: its chunks' outputs, its per-cell counts, its particle range.
+type Block = (Vec<ChunkOut>, Vec<u32>, (usize, usize));
 
 /// The chunks of cells, each with its particle range, in order.
 fn chunks<'a>(
