@@ -188,3 +188,69 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
         assert_eq!(a, b, "{f} differs between live and recorded analysis");
     }
 }
+
+#[test]
+fn a_dsmc_run_goes_over_the_bus_and_its_recording_analyzes_to_theory() {
+    // The stable DSMC scene (homogeneous model, 1e5 particles), 3 runs, live to a
+    // recorder, then `gran-node analyze` on the file.
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("dsmc.mcap");
+    let rec = recorder(&ep, file.to_str().expect("utf-8"), &["--runs", "3"]);
+    let d = spawn(&[
+        "dsmc",
+        "--connect",
+        &ep,
+        "--scene",
+        "nodes/small-dsmc-hcs.toml",
+        "--wait-for",
+        "record",
+    ]);
+    let o = finish(d, Duration::from_secs(120));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("auto: homogeneous"),
+        "the model choice is printed"
+    );
+    assert!(finish(rec, Duration::from_secs(60)).status.success());
+    let out = dir.path().join("out");
+    let a = crate::procs::bin()
+        .args([
+            "analyze",
+            "--input",
+            file.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("analyze");
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("small-dsmc-hcs/dsmc/summary.json")).expect("summary"),
+    )
+    .expect("json");
+    eprintln!("small-dsmc-hcs summary: {s}");
+    assert_eq!(s["complete"], true, "{s}");
+    assert_eq!(s["particles"], 100_000);
+    assert!(
+        s["g_contact_hcs"].is_null() && s["tau_star"].is_null(),
+        "{s}"
+    );
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {s}"));
+    // 3 runs of 1e5: zeta SE ~2e-5, a2 SE ~0.0004 (per-run spread 0.0008). The bands
+    // of the paper issue: zeta 1 %, a2 -0.0305 +- 0.0015.
+    assert!(
+        (num("zeta_star_measured") / 0.0943 - 1.0).abs() < 0.01,
+        "{s}"
+    );
+    assert!((num("a2_hcs") + 0.0305).abs() < 0.0015, "{s}");
+    // Boltzmann's rate (g0 = 1) in the warm-up, 5 tau of 1e5 particles: SE ~0.1 %.
+    assert!(
+        (num("collision_rate_elastic_over_theory") - 1.0).abs() < 0.005,
+        "{s}"
+    );
+    assert!(
+        (num("phi_mean_elastic_over_pi") - 0.5952).abs() < 0.002,
+        "{s}"
+    );
+}

@@ -18,7 +18,7 @@ fn text(b: &[u8]) -> String {
 #[test]
 fn every_subcommand_has_help() {
     let subs = [
-        "md", "bench", "router", "record", "replay", "info", "recover",
+        "md", "dsmc", "bench", "analyze", "router", "record", "replay", "info", "recover",
     ];
     for sub in subs
         .iter()
