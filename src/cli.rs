@@ -27,6 +27,14 @@ pub enum Command {
     /// summary. With `--out DIR`, each run also writes DIR/<scene>/md/run-K.csv (one
     /// row per snapshot) and run-K.json (the run's report).
     Md(node::md::MdArgs),
+    /// Run a whole study on this machine: router, recorder, analyzer and engines.
+    ///
+    /// Starts every node as a child process over loopback, runs every run of every
+    /// scene (with the engine its file names; MD --jobs at a time, DSMC one at a time),
+    /// and leaves in --out the recording, the analysis (CSV, summary.json, figures),
+    /// logs/ and index.html with this run's numbers beside the paper's and theory's.
+    /// Ctrl-C stops every child; what was recorded is kept.
+    Run(node::run::RunArgs),
     /// Run Bird's DSMC of the inelastic Boltzmann equation on a scene (or suite) file.
     ///
     /// Same scene format as md, plus a [dsmc] table (simulated particles, cell size in
@@ -77,6 +85,7 @@ pub struct SceneArgs {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(a) => node::run::main(&a),
         Command::Md(a) => node::md::main(&a),
         Command::Dsmc(a) => node::dsmc::main(&a),
         Command::Bench(a) => node::bench::main(&a),

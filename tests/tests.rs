@@ -9,6 +9,7 @@ mod dsmc_physics;
 mod md_physics;
 mod procs;
 mod recordings;
+mod run_cli;
 mod two_hosts;
 mod util;
 mod wire;

@@ -19,6 +19,20 @@
 
 pub mod chart;
 
+/// The file stems of the figures, in the paper's order.
+pub const STEMS: [&str; 10] = [
+    "fig1_energy",
+    "fig2a_a2_early",
+    "fig2b_a2",
+    "fig3_delta",
+    "fig4_n_max",
+    "fig5_delta_u",
+    "fig6_g_contact",
+    "fig7_gamma",
+    "fig8_p_phi",
+    "fig9_phi_mean",
+];
+
 use crate::analysis::table::{Est, SnapshotRow, Table, WindowRow};
 use crate::theory;
 use anyhow::Context;

@@ -99,7 +99,7 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
-/// One line per run on stderr: tau, T over Haff's law, a2, and how far behind the
+/// One line per running run on stderr: tau, T over Haff's law, a2, and how far behind the
 /// engine the analysis is (now minus the sender's clock on the run's newest message;
 /// across machines this includes their clock offset).
 fn status_lines(an: &Analyzer) {
@@ -110,6 +110,9 @@ fn status_lines(an: &Analyzer) {
         let (Some(start), Some(row)) = (&r.start, r.rows.values().next_back()) else {
             continue;
         };
+        if r.audit.end.is_some() {
+            continue;
+        }
         let haff = (-2.0 * crate::theory::zeta0(start.restitution) * row.tau.max(0.0)).exp();
         eprintln!(
             "analyze {}/{}/{}: tau {:.1}, T/T_Haff {:.3}, a2 {:.4}, lag {:.2} s",

@@ -15,7 +15,9 @@ pub mod publish;
 mod queue;
 pub mod record;
 pub mod replay;
+mod report;
 pub mod router;
+pub mod run;
 mod signal;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};
