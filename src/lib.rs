@@ -1,21 +1,27 @@
 //! gran-node: freely cooling granular gases, simulated by event-driven molecular dynamics
-//! (and, later, DSMC), to test kinetic theory against the study of Brey & Ruiz-Montero.
+//! and by DSMC of the inelastic Boltzmann equation, to test kinetic theory against the
+//! study of Brey & Ruiz-Montero.
 //!
 //! Data flows one way:
 //!
 //! ```text
-//! nodes/*.toml ─▶ config ┄┄▶ engine::md ─(Observer)─▶ node (summary, progress)
-//!                                  ▲
-//!                 theory ──────────┘ (reference values; pure functions)
+//! nodes/*.toml ─▶ config ┄┄▶ engine::{md,dsmc} ─(Observer)─▶ protocol::stream ─▶ node
+//!                                                              (wire messages)   │
+//!     transport (Zenoh) / record (MCAP) ◀────────────────────────────────────────┘
+//!                 │
+//!                 ▼
+//!             analysis ─▶ figures, CSV, summary.json      theory: reference values
 //! ```
 //!
 //! - [`config`] reads scene files once and validates them into typed params.
 //! - [`engine`] holds the engines; they report through [`engine::Observer`] and know
 //!   nothing of files or transport.
 //! - [`theory`] holds kinetic-theory reference values as pure functions.
-//! - [`protocol`] is the versioned wire format and the key layout (transport comes next).
-//! - [`record`] writes and reads MCAP recordings of wire messages.
-//! - [`cli`] is the clap front end; [`node`] wires config, engines and outputs.
+//! - [`protocol`] is the versioned wire format, the key layout and the run stream.
+//! - [`transport`] is everything Zenoh; [`record`] writes and reads MCAP recordings.
+//! - [`analysis`] turns wire messages into the paper's observables; [`figures`] draws
+//!   them.
+//! - [`cli`] is the clap front end; [`node`] wires config, engines, bus and outputs.
 #![warn(missing_docs)]
 
 pub mod analysis;
