@@ -77,7 +77,13 @@ fn a_small_suite_runs_end_to_end_and_reports_theory() {
     ] {
         assert!(html.contains(want), "index.html lacks {want}");
     }
-    assert!(out.join("analysis/figures/fig1_energy.svg").is_file());
+    // The overlay figure labels each curve with its engine and the scene's density
+    // (for DSMC, not its simulated particles per area).
+    let svg = std::fs::read_to_string(out.join("analysis/figures/fig1_energy.svg")).expect("svg");
+    assert!(
+        svg.contains("MD, n = 0.0125") && svg.contains("DSMC, n = 0.0125"),
+        "overlay labels"
+    );
 }
 
 #[test]

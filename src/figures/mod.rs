@@ -182,10 +182,14 @@ fn chart(title: &str, x: &str, y: &str, log_y: bool, series: Vec<Series>) -> Cha
     }
 }
 
+/// The scene's density (from the run's metadata: DSMC's simulated particles per area
+/// differ from it), else N / L^2.
 fn density(t: &Table) -> Option<f64> {
-    t.start
-        .as_ref()
-        .map(|s| f64::from(s.particles) / (s.box_side * s.box_side))
+    let s = t.start.as_ref()?;
+    serde_json::from_str::<Value>(&s.meta_json)
+        .ok()
+        .and_then(|m| m["density"].as_f64())
+        .or(Some(f64::from(s.particles) / (s.box_side * s.box_side)))
 }
 
 /// "MD, n = 0.05": the engine and the density.
