@@ -74,7 +74,10 @@ fn paper_scenes_have_the_paper_particle_counts() {
     }
     let suite = config::load_scenes(nodes.join("paper.toml")).unwrap();
     let counts: Vec<usize> = suite.iter().map(|s| s.particles).collect();
-    assert_eq!(counts, [16000, 64000]);
+    assert_eq!(counts, [16000, 64000, 16000]);
+    // The DSMC scene: the paper's 2.048e6 simulated particles, 3 runs.
+    assert_eq!(suite[2].engine, EngineKind::Dsmc);
+    assert_eq!((suite[2].dsmc.particles, suite[2].runs), (2_048_000, 3));
     assert_eq!(suite[0].path, nodes.join("paper-md-n0.05.toml"));
 }
 

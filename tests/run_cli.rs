@@ -131,3 +131,33 @@ fn ctrl_c_stops_every_child_and_keeps_the_recording() {
     assert!(msgs.iter().any(|m| m.key.ends_with("/run_start")));
     assert!(out.join("index.html").is_file());
 }
+
+#[test]
+fn an_unstable_dsmc_scene_clusters_at_the_shear_mode_rate() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out");
+    let o = bin()
+        .args([
+            "run",
+            "nodes/unstable-dsmc.toml",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p = out.join("analysis/unstable-dsmc/dsmc/summary.json");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).expect("summary")).expect("json");
+    eprintln!("unstable-dsmc summary: {s}");
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {s}"));
+    assert!(num("tau_st") < num("tau_star"), "{s}");
+    // s_n within 25 % of 2 s_perp = 0.173 (the paper issue's band; the 3 runs' SE is
+    // about 0.014).
+    let two_s_perp = 2.0 * gran_node::theory::s_perp(0.9, gran_node::theory::a2_vne(0.9), 80.0);
+    assert!(
+        (num("s_n") / two_s_perp - 1.0).abs() < 0.25,
+        "s_n {} vs {two_s_perp}",
+        num("s_n")
+    );
+}

@@ -7,9 +7,13 @@
 //!   over runs (one run: the scatter inside the average over the square root of its
 //!   length). The baseline m0 is the mean a2 over tau in [5, 10] (the first 5 tau relax
 //!   the elastic start), with its error likewise.
-//! - **Clustering onset** tau_cl: the first snapshot where the run-averaged
-//!   delta/delta_el reaches 3 (the paper: clusters form from tau\* on, while at tau\*
-//!   itself delta "has not increased much").
+//! - **Clustering onset** tau_cl: the first snapshot where the run-averaged density
+//!   contrast delta/n_H reaches 0.5: cell densities then differ from n_H by half of it
+//!   (the paper: clusters form from tau\* on, while at tau\* itself delta "has not
+//!   increased much"). The threshold is on the contrast itself, not on delta/delta_el:
+//!   the noise level delta_el falls as 1/sqrt(N), so a threshold relative to it would
+//!   fire at a ten times smaller contrast in a DSMC run of 2e6 particles than in MD of
+//!   16000, before the a2 maximum.
 //! - **tau\*** is the snapshot of the maximum of M over [10, tau_cl]; it must lie more
 //!   than 3 combined standard errors above m0 (a maximum taken over the ~9 independent
 //!   Delta tau windows before the onset lets pure noise pass about 3.5 % of the time,
@@ -31,8 +35,11 @@
 
 use super::run::RunAnalysis;
 
+/// The density contrast delta/n_H at which clustering has begun.
+pub const CONTRAST: f64 = 0.5;
+
 /// The a2 of each run on the snapshot times all runs share, tau >= 5, and the run
-/// average of delta/delta_el there.
+/// average of the density contrast delta/n_H there.
 struct A2 {
     tau: Vec<f64>,
     runs: Vec<Vec<f64>>,
@@ -53,19 +60,15 @@ fn a2_series(runs: &[&RunAnalysis]) -> A2 {
         .filter(|(k, r)| r.tau >= 5.0 && runs.iter().all(|x| x.rows.contains_key(k)))
         .map(|(k, r)| (*k, r.tau))
         .collect();
-    let el: Vec<f64> = runs
-        .iter()
-        .map(|r| r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN))
-        .collect();
     let delta = keys
         .iter()
         .map(|k| {
-            let v: Vec<f64> = runs
-                .iter()
-                .zip(&el)
-                .map(|(r, e)| r.rows[&k.0].stats.delta / e)
-                .collect();
-            mean(&v)
+            mean(
+                &runs
+                    .iter()
+                    .map(|r| r.rows[&k.0].stats.delta)
+                    .collect::<Vec<_>>(),
+            )
         })
         .collect();
     A2 {
@@ -121,7 +124,8 @@ impl A2 {
             return None;
         }
         let (m0, e0) = self.average(&base);
-        let onset = (0..self.tau.len()).find(|&i| self.tau[i] >= 10.0 && self.delta[i] >= 3.0)?;
+        let onset =
+            (0..self.tau.len()).find(|&i| self.tau[i] >= 10.0 && self.delta[i] >= CONTRAST)?;
         let t_cl = self.tau[onset];
         let (t, m, e) = self.tau[..onset]
             .iter()
@@ -237,8 +241,8 @@ mod tests {
 
     /// A synthetic run: a2 flat at -0.03 until 20, rising linearly to -0.01 at 40, then
     /// falling; n_M/n_H - 1 = b + 0.05 e^(0.15 (tau - 40)) capped at 8 (b = 0.8);
-    /// delta/delta_el = 1 + e^(0.15 (tau - 50)) (clusters from 50); a2 noise of `noise`
-    /// per snapshot.
+    /// delta/n_H = 0.2 (1 + e^(0.15 (tau - 50))) (a contrast of 0.5 from tau = 53); a2
+    /// noise of `noise` per snapshot.
     fn run(seed: u64, noise: f64) -> RunAnalysis {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let gauss = Normal::new(0.0, noise).expect("normal");
