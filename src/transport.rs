@@ -55,9 +55,8 @@ impl TransportArgs {
     /// The Zenoh configuration of a node whose default mode is `default`.
     pub fn zenoh_config(&self, default: Mode) -> anyhow::Result<zenoh::Config> {
         let mut c = match &self.config {
-            Some(p) => {
-                zenoh::Config::from_file(p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
-            }
+            Some(p) => zenoh::Config::from_file(p)
+                .map_err(|e| BadConfig(one_line(&format!("{}: {e}", p.display()))))?,
             None => zenoh::Config::default(),
         };
         let mode = self.mode_or(default);
@@ -78,6 +77,10 @@ impl TransportArgs {
         // Fail fast rather than hang on a missing peer; a lease short enough that a
         // crashed node is seen as gone within seconds.
         set(&mut c, "transport/unicast/open_timeout", "3000")?;
+        // A listener busy with a backlog (its receive queue full, so Zenoh's receiving
+        // task waits) must not be declared dead after the 10 s default lease; a crashed
+        // process is still seen at once, since its TCP connection closes.
+        set(&mut c, "transport/link/tx/lease", "60000")?;
         // A stalled subscriber must not make Block give up after the 5 s default.
         set(
             &mut c,
@@ -134,7 +137,7 @@ impl TransportArgs {
 
 fn set(c: &mut zenoh::Config, key: &str, value: &str) -> anyhow::Result<()> {
     c.insert_json5(key, value)
-        .map_err(|e| anyhow::anyhow!("zenoh config {key} = {value}: {e}"))
+        .map_err(|e| BadConfig(one_line(&format!("zenoh config {key} = {value}: {e}"))).into())
 }
 
 fn json_list(v: &[String]) -> String {
@@ -175,4 +178,15 @@ pub fn wait_until(timeout: Duration, mut ok: impl FnMut() -> bool) -> bool {
         std::thread::sleep(Duration::from_millis(20));
     }
     ok()
+}
+
+/// A Zenoh configuration that cannot be used: a missing or malformed file, or a bad
+/// value (exit code 2, like other bad input).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadConfig(pub String);
+
+/// `s` on one line (Zenoh's parse errors span several).
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }

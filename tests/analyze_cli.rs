@@ -48,21 +48,8 @@ fn the_stable_box_summary_matches_theory() {
     }
     rec.finish().expect("finish");
     let out = dir.path().join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_gran-node"))
-        .args([
-            "analyze",
-            "--input",
-            file.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-        ])
-        .output()
-        .expect("analyze");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("small-hcs/md/summary.json")).expect("summary"),
-    )
-    .expect("json");
+    crate::procs::analyze_file(&file, &out);
+    let s = crate::procs::summary_of(&out, "small-hcs/md");
     eprintln!("small-hcs summary: {s}");
     assert_eq!(s["complete"], true, "{s}");
     assert_eq!(s["runs"], 20);

@@ -155,17 +155,7 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
     assert!(finish(rec, Duration::from_secs(30)).status.success());
     let l = finish(live, Duration::from_secs(30));
     assert!(l.status.success(), "{}", String::from_utf8_lossy(&l.stderr));
-    let o = crate::procs::bin()
-        .args([
-            "analyze",
-            "--input",
-            file.to_str().expect("utf-8"),
-            "--out",
-            rec_out.to_str().expect("utf-8"),
-        ])
-        .output()
-        .expect("analyze");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    crate::procs::analyze_file(&file, &rec_out);
     // The live analyzer published its summary on the analysis plane, and the recorder,
     // subscribed to gran/**, recorded it (analysis keys are never analyzed as data).
     let keys: Vec<String> = read_all(&file).into_iter().map(|m| m.key).collect();
@@ -214,21 +204,8 @@ fn a_dsmc_run_goes_over_the_bus_and_its_recording_analyzes_to_theory() {
     );
     assert!(finish(rec, Duration::from_secs(60)).status.success());
     let out = dir.path().join("out");
-    let a = crate::procs::bin()
-        .args([
-            "analyze",
-            "--input",
-            file.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-        ])
-        .output()
-        .expect("analyze");
-    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
-    let s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("small-dsmc-hcs/dsmc/summary.json")).expect("summary"),
-    )
-    .expect("json");
+    crate::procs::analyze_file(&file, &out);
+    let s = crate::procs::summary_of(&out, "small-dsmc-hcs/dsmc");
     eprintln!("small-dsmc-hcs summary: {s}");
     assert_eq!(s["complete"], true, "{s}");
     assert_eq!(s["particles"], 100_000);

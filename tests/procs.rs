@@ -144,3 +144,25 @@ pub fn wait_complete(audit: &std::sync::Mutex<Audit>, limit: Duration, what: &st
         panic!("{what}: {e}");
     }
 }
+
+/// `gran-node analyze --input FILE --out OUT`, which must succeed.
+pub fn analyze_file(file: &std::path::Path, out: &std::path::Path) {
+    let o = bin()
+        .args([
+            "analyze",
+            "--input",
+            file.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("analyze");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The `summary.json` the analyzer wrote for `group` ("scene/engine") under `out`.
+pub fn summary_of(out: &std::path::Path, group: &str) -> serde_json::Value {
+    let p = out.join(group).join("summary.json");
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).expect("json")
+}

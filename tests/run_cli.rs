@@ -41,13 +41,10 @@ fn a_small_suite_runs_end_to_end_and_reports_theory() {
         .cloned()
         .collect();
     audit(&run0).verdict().expect("DSMC run 0 complete");
-    let summary = |scene: &str, engine: &str| -> serde_json::Value {
-        let p = out.join(format!("analysis/{scene}/{engine}/summary.json"));
-        serde_json::from_str(&std::fs::read_to_string(&p).expect("summary")).expect("json")
-    };
+    let analysis = out.join("analysis");
     let (m, d) = (
-        summary("small-hcs", "md"),
-        summary("small-dsmc-hcs", "dsmc"),
+        crate::procs::summary_of(&analysis, "small-hcs/md"),
+        crate::procs::summary_of(&analysis, "small-dsmc-hcs/dsmc"),
     );
     let num = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k}: {v}"));
     assert!(m["complete"] == true && d["complete"] == true, "{m} {d}");
@@ -146,9 +143,7 @@ fn an_unstable_dsmc_scene_clusters_at_the_shear_mode_rate() {
         .output()
         .expect("run");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let p = out.join("analysis/unstable-dsmc/dsmc/summary.json");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&p).expect("summary")).expect("json");
+    let s = crate::procs::summary_of(&out.join("analysis"), "unstable-dsmc/dsmc");
     eprintln!("unstable-dsmc summary: {s}");
     let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {s}"));
     assert!(num("tau_st") < num("tau_star"), "{s}");

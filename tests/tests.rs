@@ -1,11 +1,15 @@
 //! Integration tests: one binary, one module per area.
 mod analysis;
 mod analyze_cli;
+mod bad_input;
+mod bench_sweep;
 mod bus;
 mod bus_faults;
 mod cli;
 mod config_files;
 mod dsmc_physics;
+mod engine_faults;
+mod load;
 mod md_physics;
 mod procs;
 mod recordings;

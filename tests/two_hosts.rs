@@ -1,6 +1,7 @@
 //! Across machines: two network namespaces joined by a veth pair (this test's own test
 //! hosts, created and removed here; root and iproute2 needed, as in CI). The router and
-//! the engine run on host A, the recorder on host B, over TCP between their addresses.
+//! the engine run on host A, the recorder and the live analyzer on host B, over TCP
+//! between their addresses.
 
 use crate::util::repo;
 use gran_node::protocol::keys::RunKey;
@@ -83,7 +84,7 @@ fn wait(mut c: Child, limit: Duration) -> std::process::Output {
 }
 
 #[test]
-fn engine_and_recorder_on_two_hosts_lose_nothing() {
+fn engine_on_one_host_recorder_and_analyzer_on_another_lose_nothing() {
     let hosts = Hosts::new();
     let ep = "tcp/10.77.0.1:7447";
     let mut router = hosts.spawn(&hosts.a, &["router", "--listen", ep]);
@@ -102,6 +103,19 @@ fn engine_and_recorder_on_two_hosts_lose_nothing() {
             "1",
         ],
     );
+    let analysis = dir.path().join("analysis");
+    let an = hosts.spawn(
+        &hosts.b,
+        &[
+            "analyze",
+            "--connect",
+            ep,
+            "--runs",
+            "1",
+            "--out",
+            analysis.to_str().expect("utf-8"),
+        ],
+    );
     let md = hosts.spawn(
         &hosts.a,
         &[
@@ -111,11 +125,12 @@ fn engine_and_recorder_on_two_hosts_lose_nothing() {
             "--scene",
             "nodes/demo.toml",
             "--wait-for",
-            "record",
+            "record,analyze",
         ],
     );
     let md_out = wait(md, Duration::from_secs(60));
     let rec_out = wait(rec, Duration::from_secs(30));
+    let an_out = wait(an, Duration::from_secs(30));
     let _ = router.kill();
     let _ = router.wait();
     assert!(
@@ -128,6 +143,15 @@ fn engine_and_recorder_on_two_hosts_lose_nothing() {
         "{}",
         String::from_utf8_lossy(&rec_out.stderr)
     );
+    assert!(
+        an_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&an_out.stderr)
+    );
+    // The analyzer on host B saw the whole run.
+    let summary = crate::procs::summary_of(&analysis, "demo/md");
+    assert_eq!(summary["complete"], true, "{summary}");
+    assert_eq!(summary["runs"], 1, "{summary}");
     let f = std::fs::File::open(&file).expect("recording");
     let mut audit = Audit::default();
     for m in record::read(std::io::BufReader::new(f)) {

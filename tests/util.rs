@@ -118,18 +118,7 @@ pub fn slope(x: &[f64], y: &[f64]) -> f64 {
 /// The paper's nine figures (ten files: Fig. 2 has two panels) are in `dir` as SVG
 /// with drawn curves and as 900 x 600 PNG.
 pub fn assert_figures(dir: &std::path::Path) {
-    for stem in [
-        "fig1_energy",
-        "fig2a_a2_early",
-        "fig2b_a2",
-        "fig3_delta",
-        "fig4_n_max",
-        "fig5_delta_u",
-        "fig6_g_contact",
-        "fig7_gamma",
-        "fig8_p_phi",
-        "fig9_phi_mean",
-    ] {
+    for stem in gran_node::figures::STEMS {
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg")))
             .unwrap_or_else(|e| panic!("{stem}.svg: {e}"));
         assert!(

@@ -58,6 +58,8 @@ pub struct RunAnalysis {
     pub audit: Audit,
     /// The sender's clock (ns since the epoch) on the newest message.
     pub last_sent_ns: u64,
+    /// The run's engine went away before its run end (live analysis only).
+    pub lost: bool,
 }
 
 impl RunAnalysis {
@@ -69,6 +71,35 @@ impl RunAnalysis {
         self.start.as_ref().map_or(5, |s| {
             (s.collision_window / s.snapshot_every).round() as i64
         })
+    }
+
+    /// Snapshots missing between the run's first one (the start of its warm-up, index
+    /// -round(warmup_tau / snapshot_every)) and the newest received, as inclusive tau
+    /// ranges: what an analyzer that joined late, or lost messages, lacks.
+    pub fn lacking(&self) -> Vec<(f64, f64)> {
+        let Some(start) = &self.start else {
+            return vec![];
+        };
+        let every = start.snapshot_every;
+        let warm = serde_json::from_str::<serde_json::Value>(&start.meta_json)
+            .ok()
+            .and_then(|m| m["warmup_tau"].as_f64())
+            .unwrap_or(0.0);
+        let first = -(warm / every).round() as i64;
+        let Some(&last) = self.rows.keys().next_back() else {
+            return vec![];
+        };
+        let mut ranges: Vec<(i64, i64)> = Vec::new();
+        for k in (first..=last).filter(|k| !self.rows.contains_key(k)) {
+            match ranges.last_mut() {
+                Some(r) if r.1 + 1 == k => r.1 = k,
+                _ => ranges.push((k, k)),
+            }
+        }
+        ranges
+            .into_iter()
+            .map(|(a, b)| (a as f64 * every, b as f64 * every))
+            .collect()
     }
 
     /// Takes one decoded message of this run.

@@ -144,10 +144,31 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     let missing: Vec<String> = runs
         .iter()
         .filter_map(|r| {
-            r.audit
-                .verdict()
-                .err()
-                .map(|e| format!("run {}: {e}", r.start.as_ref().map_or(0, |s| s.run)))
+            r.audit.verdict().err().map(|e| {
+                let run = r.start.as_ref().map_or(0, |s| s.run);
+                let gaps: Vec<String> = r
+                    .lacking()
+                    .iter()
+                    .map(|(a, b)| format!("{a}..{b}"))
+                    .collect();
+                let e = if gaps.is_empty() {
+                    e
+                } else {
+                    format!("{e}; lacks the snapshots at tau {}", gaps.join(", "))
+                };
+                match (r.lost, r.rows.values().next_back()) {
+                    (true, Some(last)) => {
+                        format!(
+                            "run {run}: engine gone at tau {:.2} before its run end; {e}",
+                            last.tau
+                        )
+                    }
+                    (true, None) => {
+                        format!("run {run}: engine gone before its first snapshot; {e}")
+                    }
+                    _ => format!("run {run}: {e}"),
+                }
+            })
         })
         .collect();
     json!({

@@ -21,18 +21,24 @@ pub enum Mark {
     Dots,
     /// Dots with vertical error bars.
     ErrorDots,
+    /// Filled dots, not joined.
+    Points,
+    /// Crosses, not joined (failed runs on maps).
+    Crosses,
 }
 
 /// One curve: points (x, y, y standard error).
 #[derive(Debug, Clone)]
 pub struct Series {
-    /// Legend text.
+    /// Legend text; empty: not in the legend (a one-point line of this kind is
+    /// invisible and only widens the axes, e.g. to leave room for the legend).
     pub label: String,
     /// The points; non-finite ones (and, on a log axis, non-positive ones) are skipped.
     pub points: Vec<(f64, f64, f64)>,
     /// How it is drawn.
     pub mark: Mark,
-    /// Index into the palette (one colour per scene and engine).
+    /// Index into the palette of 10 (one colour per scene and engine; 5 is black, 8
+    /// grey).
     pub color: usize,
 }
 
@@ -47,6 +53,8 @@ pub struct Chart {
     pub y: String,
     /// Logarithmic y axis.
     pub log_y: bool,
+    /// Logarithmic x axis.
+    pub log_x: bool,
     /// X range (None: from the data).
     pub x_range: Option<(f64, f64)>,
     /// The curves.
@@ -70,13 +78,17 @@ const SIZE: (u32, u32) = (900, 600);
 const FONT: &[u8] = include_bytes!("font/DejaVuSans.ttf");
 
 fn palette(k: usize) -> RGBColor {
-    const C: [RGBColor; 6] = [
+    const C: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
         RGBColor(44, 160, 44),
         RGBColor(148, 103, 189),
         RGBColor(255, 127, 14),
         RGBColor(0, 0, 0),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(23, 190, 207),
     ];
     C[k % C.len()]
 }
@@ -112,7 +124,8 @@ pub fn render(c: &Chart, stem: &Path) -> anyhow::Result<bool> {
 
 fn keep(c: &Chart, p: &(f64, f64, f64)) -> bool {
     let in_x = c.x_range.is_none_or(|(a, b)| p.0 >= a && p.0 <= b);
-    p.0.is_finite() && p.1.is_finite() && in_x && (!c.log_y || p.1 > 0.0)
+    let positive = (!c.log_y || p.1 > 0.0) && (!c.log_x || p.0 > 0.0);
+    p.0.is_finite() && p.1.is_finite() && in_x && positive
 }
 
 /// x and y ranges of the drawable points, padded.
@@ -135,11 +148,24 @@ fn bounds(c: &Chart) -> Option<(f64, f64, f64, f64)> {
     };
     let (mut x0, mut x1) = c.x_range.unwrap_or_else(|| fold(|p| p.0));
     let (mut y0, mut y1) = fold(|p| p.1);
-    if x1 <= x0 {
+    let markers = c
+        .series
+        .iter()
+        .any(|s| matches!(s.mark, Mark::Points | Mark::Crosses));
+    if c.log_x {
+        (x0, x1) = (x0 / 1.3, x1 * 1.3);
+    } else if x1 <= x0 {
         (x0, x1) = (x0 - 1.0, x1 + 1.0);
+    } else if markers {
+        let pad = 0.04 * (x1 - x0);
+        (x0, x1) = (x0 - pad, x1 + pad);
     }
     if c.log_y {
         (y0, y1) = (y0 / 1.5, y1 * 1.5);
+        if y1 / y0 < 10.0 {
+            let mid = (y0 * y1).sqrt();
+            (y0, y1) = (mid / 3.2, mid * 3.2);
+        }
     } else {
         let pad = if y1 > y0 {
             0.06 * (y1 - y0)
@@ -157,24 +183,22 @@ fn draw_any<DB: DrawingBackend>(
     (x0, x1, y0, y1): (f64, f64, f64, f64),
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    if c.log_y {
-        draw(root, c, x0..x1, (y0..y1).log_scale())
-    } else {
-        draw(root, c, x0..x1, y0..y1)
+    match (c.log_x, c.log_y) {
+        (false, false) => draw(root, c, x0..x1, y0..y1),
+        (false, true) => draw(root, c, x0..x1, (y0..y1).log_scale()),
+        (true, false) => draw(root, c, (x0..x1).log_scale(), y0..y1),
+        (true, true) => draw(root, c, (x0..x1).log_scale(), (y0..y1).log_scale()),
     }
     .map_err(|e| e.to_string())
 }
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-fn draw<DB, Y>(
-    root: &DrawingArea<DB, Shift>,
-    c: &Chart,
-    xr: std::ops::Range<f64>,
-    yr: Y,
-) -> DrawResult<DB>
+fn draw<DB, X, Y>(root: &DrawingArea<DB, Shift>, c: &Chart, xr: X, yr: Y) -> DrawResult<DB>
 where
     DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
@@ -185,13 +209,16 @@ where
         .x_label_area_size(48)
         .y_label_area_size(78)
         .build_cartesian_2d(xr, yr)?;
-    let log_y = c.log_y;
+    let (log_x, log_y) = (c.log_x, c.log_y);
     let y_tick = move |v: &f64| {
-        if log_y { format!("{v:.0e}") } else { tick(*v) }
+        if log_y { log_tick(*v) } else { tick(*v) }
+    };
+    let x_tick = move |v: &f64| {
+        if log_x { log_tick(*v) } else { tick(*v) }
     };
     chart
         .configure_mesh()
-        .x_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&x_tick)
         .y_label_formatter(&y_tick)
         .x_desc(&c.x)
         .y_desc(&c.y)
@@ -216,12 +243,37 @@ where
                 )?
             }
             Mark::ErrorDots => chart.draw_series(pts.iter().map(|p| {
-                ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, color.filled(), 6)
+                // On a log axis a bar reaching zero is cut at a tenth of the value.
+                let lo = if log_y {
+                    (p.1 - p.2).max(p.1 / 10.0)
+                } else {
+                    p.1 - p.2
+                };
+                ErrorBar::new_vertical(p.0, lo, p.1, p.1 + p.2, color.filled(), 6)
             }))?,
+            Mark::Points => chart.draw_series(
+                pts.iter()
+                    .map(|p| Circle::new((p.0, p.1), 5, color.filled())),
+            )?,
+            Mark::Crosses => chart.draw_series(
+                pts.iter()
+                    .map(|p| Cross::new((p.0, p.1), 6, color.stroke_width(2))),
+            )?,
         };
-        legend.label(s.label.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2))
-        });
+        if s.label.is_empty() {
+            continue;
+        }
+        let mark = s.mark;
+        legend.label(s.label.clone()).legend(
+            move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+                match mark {
+                    Mark::Points => Circle::new((x + 11, y), 5, color.filled()).into_dyn(),
+                    Mark::Crosses => Cross::new((x + 11, y), 6, color.stroke_width(2)).into_dyn(),
+                    _ => PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2))
+                        .into_dyn(),
+                }
+            },
+        );
     }
     chart
         .configure_series_labels()
@@ -235,6 +287,15 @@ where
         })
         .draw()?;
     Ok(())
+}
+
+/// A log-axis label: plain for 0.01 to 1e4, else scientific.
+fn log_tick(v: f64) -> String {
+    if (0.01..1e4).contains(&v.abs()) {
+        tick(v)
+    } else {
+        format!("{v:.0e}")
+    }
 }
 
 /// An axis label: few digits, no trailing zeros.

@@ -177,6 +177,7 @@ fn chart(title: &str, x: &str, y: &str, log_y: bool, series: Vec<Series>) -> Cha
         x: x.into(),
         y: y.into(),
         log_y,
+        log_x: false,
         x_range: None,
         series,
     }

@@ -41,13 +41,16 @@ pub struct AnalyzeArgs {
 
 /// Runs the analysis of recordings, or live.
 pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
-    let an = if a.input.is_empty() {
-        live(a)?
+    let (an, damage) = if a.input.is_empty() {
+        (live(a)?, None)
     } else {
         recordings(&a.input)?
     };
     super::outputs::write_all(&an, &a.out, true)?;
-    Ok(ExitCode::SUCCESS)
+    match damage {
+        Some(d) => Err(anyhow::anyhow!(d)),
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
 
 /// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
@@ -61,14 +64,27 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     let mut an = Analyzer::default();
     let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
     let mut written = Instant::now();
+    let engines = super::engines::EngineWatch::new(&session)?;
+    let mut asked = std::collections::BTreeSet::new();
+    let mut received = std::collections::BTreeMap::new();
     while !stop.requested() {
         if let Some(s) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
             let key = s.key_expr().as_str().to_string();
             let bytes = s.payload().to_bytes();
             an.add(&key, &bytes);
+            fetch_missed_start(&session, &mut an, &key, &mut asked);
+            if let Some((rk, _)) = crate::protocol::keys::RunKey::parse_data(&key) {
+                received.insert(rk, Instant::now());
+            }
             last = Some(Instant::now());
+            let lost_before = crate::protocol::keys::RunKey::parse_data(&key)
+                .and_then(|(rk, _)| an.runs.get(&rk))
+                .is_some_and(|r| r.lost);
             if key.ends_with("/run_end") {
-                ended += 1;
+                // A run declared lost whose end arrives after all was counted once.
+                if !lost_before {
+                    ended += 1;
+                }
                 super::acknowledge(&session, &key, "analyze");
                 publish_summaries(&session, &an);
                 super::outputs::write_all(&an, &a.out, false)?;
@@ -77,6 +93,32 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
                 status_lines(&an);
                 shown = Instant::now();
             }
+        }
+        let quiet = |rk: &crate::protocol::keys::RunKey| {
+            received
+                .get(rk)
+                .is_none_or(|t: &Instant| t.elapsed() >= super::engines::GRACE)
+        };
+        let lost = engines.lost(
+            |rk| an.runs.get(rk).is_some_and(|r| r.audit.end.is_some()),
+            quiet,
+        );
+        for rk in &lost {
+            ended += 1;
+            let r = an.runs.entry(rk.clone()).or_default();
+            r.lost = true;
+            eprintln!(
+                "gran-node analyze: run {}/{}/{}: its engine is gone (liveliness token ended) \
+                 and no run end followed: incomplete at tau {:.2}; its summary says so",
+                rk.scene,
+                rk.engine,
+                rk.run,
+                r.rows.values().next_back().map_or(f64::NAN, |x| x.tau)
+            );
+        }
+        if !lost.is_empty() {
+            super::outputs::write_all(&an, &a.out, false)?;
+            written = Instant::now();
         }
         if a.every
             .is_some_and(|e| written.elapsed().as_secs_f64() >= e)
@@ -90,6 +132,54 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     }
     session.close().wait().ok();
     Ok(an)
+}
+
+/// A run seen without its run start (this analyzer joined late or restarted): asks the
+/// engine's queryable `gran/meta/...` for it, once per run. What was missed before
+/// stays missing, and the summary lists it.
+fn fetch_missed_start(
+    session: &zenoh::Session,
+    an: &mut Analyzer,
+    key: &str,
+    asked: &mut std::collections::BTreeSet<crate::protocol::keys::RunKey>,
+) {
+    use zenoh::Wait;
+    let Some((rk, _)) = crate::protocol::keys::RunKey::parse_data(key) else {
+        return;
+    };
+    if an.runs.get(&rk).is_none_or(|r| r.start.is_some()) || !asked.insert(rk.clone()) {
+        return;
+    }
+    let meta = rk.meta();
+    let replies = match session
+        .get(&meta)
+        .timeout(std::time::Duration::from_secs(2))
+        .wait()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("gran-node analyze: asking {meta} for a missed run start: {e}");
+            return;
+        }
+    };
+    while let Ok(reply) = replies.recv() {
+        let Ok(sample) = reply.result() else { continue };
+        let bytes = sample.payload().to_bytes();
+        if let Ok((h, b)) = crate::protocol::decode(&bytes) {
+            if let Some(r) = an.runs.get_mut(&rk) {
+                r.add(&h, &b, &bytes);
+                eprintln!(
+                    "gran-node analyze: run {}/{}/{}: joined after its start; metadata from {meta}",
+                    rk.scene, rk.engine, rk.run
+                );
+            }
+            return;
+        }
+    }
+    eprintln!(
+        "gran-node analyze: run {}/{}/{}: no run start, and {meta} did not answer",
+        rk.scene, rk.engine, rk.run
+    );
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
@@ -146,23 +236,46 @@ fn publish_summaries(session: &zenoh::Session, an: &Analyzer) {
     }
 }
 
-/// Reads recordings into an analyzer.
-fn recordings(inputs: &[PathBuf]) -> anyhow::Result<Analyzer> {
+/// Reads recordings into an analyzer; the first damage found (the readable part
+/// before it is analysed) is returned as a one-line message.
+fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> {
     let mut an = Analyzer::default();
+    let mut damage = None;
     for path in inputs {
         let f = super::open_recording(path)?;
+        let mut n = 0u64;
         for m in record::read(BufReader::new(f)) {
             match m {
-                Ok(m) => an.add(&m.key, &m.data),
+                Ok(m) => {
+                    an.add(&m.key, &m.data);
+                    n += 1;
+                }
                 Err(e) => {
-                    eprintln!(
-                        "gran-node analyze: {}: stopped reading: {e}",
+                    damage.get_or_insert(format!(
+                        "{}: damaged after {n} readable messages: {e}; the readable part was \
+                         analysed (`gran-node recover` saves it)",
                         path.display()
-                    );
+                    ));
                     break;
                 }
             }
         }
     }
-    Ok(an)
+    if damage.is_none() {
+        if let Some((rk, r)) = an.runs.iter().find(|(_, r)| r.audit.corrupted()) {
+            damage = Some(format!(
+                "{}: run {}/{}/{} is damaged: {}; it was analysed as received",
+                inputs
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                rk.scene,
+                rk.engine,
+                rk.run,
+                r.audit.verdict().err().unwrap_or_default()
+            ));
+        }
+    }
+    Ok((an, damage))
 }

@@ -50,6 +50,19 @@ pub struct BenchArgs {
     /// Append the result rows to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Instead: speed-against-accuracy and stability sweeps (repeatable): every point a
+    /// real run; writes OUT/<sweep>/points.csv, charts (SVG, PNG) and index.html.
+    #[arg(long, value_enum, value_name = "SWEEP")]
+    sweep: Vec<super::sweep::plan::Sweep>,
+    /// Output folder of the sweeps.
+    #[arg(long, default_value = "bench-out", value_name = "DIR")]
+    out: PathBuf,
+    /// Sweeps: a corner of each grid with fewer particles and runs (a minute or so).
+    #[arg(long)]
+    quick: bool,
+    /// Sweeps: the folder holding the shipped scenes they start from.
+    #[arg(long, default_value = "nodes", value_name = "DIR")]
+    nodes: PathBuf,
 }
 
 /// One benchmark result.
@@ -96,6 +109,10 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     } else {
         a.scenes.clone()
     };
+    if !a.sweep.is_empty() {
+        super::bench_sweep::run(&a.sweep, &a.nodes, &a.out, a.quick)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     if a.bus {
         super::bench_bus::run(&scenes[0])?;
         return Ok(ExitCode::SUCCESS);

@@ -6,40 +6,23 @@
 //! report.
 
 use super::md::{Both, Collector};
-use super::{load, progress, publish, runs_of};
-use crate::cli::SceneArgs;
+use super::{progress, publish};
 use crate::config::{EngineKind, Scene};
 use crate::engine::dsmc::{Dsmc, DsmcReport, Model, Outcome};
-use crate::transport::{Mode, TransportArgs};
 use anyhow::Context;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
-use zenoh::Wait;
 
 /// Arguments of `gran-node dsmc`.
 #[derive(Debug, clap::Args)]
 pub struct DsmcArgs {
     #[command(flatten)]
-    scene: SceneArgs,
-    /// Write DIR/<scene>/dsmc/run-K.csv and run-K.json for every run.
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Do not publish: run without a router (summary and --out files only).
-    #[arg(long)]
-    offline: bool,
-    /// Before the first run, wait for these roles to be up (e.g. record,analyze).
-    #[arg(long, value_delimiter = ',', value_name = "ROLES")]
-    wait_for: Vec<String>,
-    /// Encoded messages that may wait for the publishing thread, in MiB.
-    #[arg(long, default_value_t = 64, value_name = "MIB")]
-    queue_mib: usize,
+    engine: super::engine_args::EngineArgs,
     /// Worker threads (default: one per core). The output does not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
-    #[command(flatten)]
-    transport: TransportArgs,
 }
 
 /// The JSON report of one run.
@@ -67,37 +50,19 @@ struct RunJson<'a> {
 
 /// Runs `gran-node dsmc`.
 pub fn main(a: &DsmcArgs) -> anyhow::Result<ExitCode> {
-    let scenes = load(&a.scene.scene, EngineKind::Dsmc)?;
-    let plan = scenes
-        .iter()
-        .map(|s| Ok((s, runs_of(s, a.scene.run)?)))
-        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
         anyhow::ensure!(n >= 1, "--threads must be at least 1");
         pool = pool.num_threads(n);
     }
     let pool = pool.build().context("starting the worker threads")?;
-    let session = if a.offline {
-        None
-    } else {
-        Some(a.transport.open(Mode::Client)?)
-    };
-    let watch = match &session {
-        Some(s) => super::wait_for_roles(s, &a.wait_for)?,
-        None => None,
-    };
-    for (scene, runs) in plan {
-        for k in runs {
-            let bus = session
-                .as_ref()
-                .map(|s| (s, watch.clone(), a.queue_mib << 20));
-            pool.install(|| run_one(scene, k, a.out.as_deref(), bus))?;
+    let plan = a.engine.plan(EngineKind::Dsmc)?;
+    for (scene, runs) in &plan.runs {
+        for &k in runs {
+            pool.install(|| run_one(scene, k, a.engine.out.as_deref(), plan.bus()))?;
         }
     }
-    if let Some(s) = session {
-        s.close().wait().ok();
-    }
+    plan.close();
     Ok(ExitCode::SUCCESS)
 }
 
@@ -114,7 +79,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    bus: Option<(&zenoh::Session, Option<super::Watch>, usize)>,
+    bus: super::engine_args::Bus<'_>,
 ) -> anyhow::Result<()> {
     let p = scene.dsmc_params(k);
     let mut dsmc = Dsmc::new(p);

@@ -58,6 +58,28 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(d) = &i.damage {
         println!("damaged or unfinished: {d} (use `gran-node recover`)");
+        anyhow::bail!(
+            "{}: damaged or unfinished after {} readable messages: {d} (`gran-node recover` saves them)",
+            a.input.display(),
+            i.messages
+        );
+    }
+    if let Some((rk, r)) = i.runs.iter().find(|(_, r)| r.audit.corrupted()) {
+        anyhow::bail!(
+            "{}: run {}/{}/{} is damaged: {}",
+            a.input.display(),
+            rk.scene,
+            rk.engine,
+            rk.run,
+            r.audit.verdict().err().unwrap_or_default()
+        );
+    }
+    if i.rejected > 0 {
+        anyhow::bail!(
+            "{}: {} messages are not valid wire messages",
+            a.input.display(),
+            i.rejected
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

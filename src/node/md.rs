@@ -3,41 +3,23 @@
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
 
-use super::{EXIT_COLLAPSE, load, progress, publish, runs_of};
-use crate::cli::SceneArgs;
+use super::{EXIT_COLLAPSE, progress, publish};
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::{Md, Outcome, RunReport};
 use crate::engine::{Control, Observer, Snapshot};
-use crate::transport::{Mode, TransportArgs};
 use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::Serialize;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
-use zenoh::Wait;
 
 /// Arguments of `gran-node md`.
 #[derive(Debug, clap::Args)]
 pub struct MdArgs {
     #[command(flatten)]
-    scene: SceneArgs,
-    /// Write DIR/<scene>/md/run-K.csv and run-K.json for every run.
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Do not publish: run without a router (summary and --out files only).
-    #[arg(long)]
-    offline: bool,
-    /// Before the first run, wait for these roles to be up (e.g. record,analyze).
-    #[arg(long, value_delimiter = ',', value_name = "ROLES")]
-    wait_for: Vec<String>,
-    /// Encoded messages that may wait for the publishing thread, in MiB: the engine runs
-    /// at most this far ahead of a slow subscriber, then it is slowed.
-    #[arg(long, default_value_t = 64, value_name = "MIB")]
-    queue_mib: usize,
-    #[command(flatten)]
-    transport: TransportArgs,
+    engine: super::engine_args::EngineArgs,
 }
 
 /// Forwards everything to two observers; stops when either asks.
@@ -128,38 +110,16 @@ struct RunJson<'a> {
 
 /// Runs `gran-node md`.
 pub fn main(a: &MdArgs) -> anyhow::Result<ExitCode> {
-    let scenes = load(&a.scene.scene, EngineKind::Md)?;
-    let plan = scenes
-        .iter()
-        .map(|s| Ok((s, runs_of(s, a.scene.run)?)))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let session = if a.offline {
-        None
-    } else {
-        Some(a.transport.open(Mode::Client)?)
-    };
-    let watch = match &session {
-        Some(s) => super::wait_for_roles(s, &a.wait_for)?,
-        None => None,
-    };
+    let plan = a.engine.plan(EngineKind::Md)?;
     let mut code = ExitCode::SUCCESS;
-    for (scene, runs) in plan {
-        for k in runs {
-            if !run_one(
-                scene,
-                k,
-                a.out.as_deref(),
-                session
-                    .as_ref()
-                    .map(|s| (s, watch.clone(), a.queue_mib << 20)),
-            )? {
+    for (scene, runs) in &plan.runs {
+        for &k in runs {
+            if !run_one(scene, k, a.engine.out.as_deref(), plan.bus())? {
                 code = ExitCode::from(EXIT_COLLAPSE);
             }
         }
     }
-    if let Some(s) = session {
-        s.close().wait().ok();
-    }
+    plan.close();
     Ok(code)
 }
 
@@ -168,7 +128,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    bus: Option<(&zenoh::Session, Option<super::Watch>, usize)>,
+    bus: super::engine_args::Bus<'_>,
 ) -> anyhow::Result<bool> {
     let p = scene.md_params(k);
     let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;

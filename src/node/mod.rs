@@ -6,7 +6,10 @@ pub mod analyze;
 pub mod bench;
 mod bench_bus;
 mod bench_dsmc;
+mod bench_sweep;
 pub mod dsmc;
+pub mod engine_args;
+mod engines;
 pub mod files;
 pub mod md;
 mod outputs;
@@ -19,6 +22,7 @@ mod report;
 pub mod router;
 pub mod run;
 mod signal;
+pub mod sweep;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};
 use std::path::Path;
@@ -30,7 +34,10 @@ pub const EXIT_COLLAPSE: u8 = 3;
 
 /// Maps an error to the process exit code: 2 for bad input, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.downcast_ref::<ConfigError>().is_some() || e.downcast_ref::<BadInput>().is_some() {
+    if e.downcast_ref::<ConfigError>().is_some()
+        || e.downcast_ref::<BadInput>().is_some()
+        || e.downcast_ref::<crate::transport::BadConfig>().is_some()
+    {
         EXIT_BAD_INPUT
     } else {
         1

@@ -47,12 +47,14 @@ fn now_ns() -> u64 {
 /// Runs the recorder.
 pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
+    check_writable(&a.output)?;
+    // The bus before the file: a node that cannot reach it must not truncate one.
+    let session = a.transport.open(Mode::Client)?;
     let file = std::fs::File::create(&a.output)
         .with_context(|| format!("cannot create {}", a.output.display()))?;
     let meta = BTreeMap::from([("key".to_string(), a.key.clone())]);
     let mut rec = Recorder::new(BufWriter::new(file), &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
-    let session = a.transport.open(Mode::Client)?;
     let listener = super::listen(&session, &a.key, "record")?;
     let sub = &listener.sub;
     eprintln!(
@@ -64,6 +66,9 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let (mut ended, mut last_msg, mut last_flush) = (0u32, None::<Instant>, Instant::now());
     let mut rejected = 0u64;
     let mut scalars = crate::record::scalars::Scalars::default();
+    let engines = super::engines::EngineWatch::new(&session)?;
+    let mut last_tau: BTreeMap<RunKey, (f64, Instant)> = BTreeMap::new();
+    let mut lost = std::collections::BTreeSet::new();
     while !stop.requested() {
         if let Some(sample) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
             let key = sample.key_expr().as_str().to_string();
@@ -96,9 +101,13 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
                                 .with_context(|| format!("writing {}", a.output.display()))?;
                             }
                         }
-                        audits.entry(rk).or_default().add(&h, &b, &bytes);
+                        last_tau.insert(rk.clone(), (h.tau, Instant::now()));
+                        audits.entry(rk.clone()).or_default().add(&h, &b, &bytes);
                         if h.kind == Kind::RunEnd {
-                            ended += 1;
+                            // A run declared lost whose end arrives after all was counted.
+                            if !lost.remove(&rk) {
+                                ended += 1;
+                            }
                             super::acknowledge(&session, &key, "record");
                         }
                     }
@@ -108,6 +117,27 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
                     }
                 }
             }
+        }
+        let quiet = |rk: &RunKey| {
+            last_tau
+                .get(rk)
+                .is_none_or(|(_, t)| t.elapsed() >= super::engines::GRACE)
+        };
+        for rk in engines.lost(|rk| audits.get(rk).is_some_and(|a| a.end.is_some()), quiet) {
+            ended += 1;
+            lost.insert(rk.clone());
+            let a = audits.entry(rk.clone()).or_default();
+            eprintln!(
+                "gran-node record: run {}/{}/{}: its engine is gone (liveliness token ended) \
+                 and no run end followed: incomplete at tau {:.2}, {} snapshots and {} \
+                 collision batches received",
+                rk.scene,
+                rk.engine,
+                rk.run,
+                last_tau.get(&rk).map_or(f64::NAN, |x| x.0),
+                a.snapshots,
+                a.batches
+            );
         }
         if last_flush.elapsed() >= Duration::from_secs(1) {
             rec.flush()
@@ -127,6 +157,40 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
         a.output.display()
     );
     Ok(report(&audits, rejected))
+}
+
+/// That `path` can be written as a recording: a regular file (MCAP is written with
+/// seeks, so not a device or pipe) or a new name in a writable folder.
+fn check_writable(path: &std::path::Path) -> anyhow::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let writable = |p: &std::path::Path| {
+        let c = std::ffi::CString::new(p.as_os_str().as_bytes()).unwrap_or_default();
+        // SAFETY: access(2) reads a NUL-terminated path and touches nothing else.
+        unsafe { libc::access(c.as_ptr(), libc::W_OK) == 0 }
+    };
+    let bad = |why: &str| anyhow::anyhow!("cannot create {}: {why}", path.display());
+    if path.exists() {
+        if !path.is_file() {
+            return Err(bad(
+                "not a regular file (an MCAP recording is written with seeks)",
+            ));
+        }
+        if !writable(path) {
+            return Err(bad("not writable"));
+        }
+        return Ok(());
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(bad("no such folder"));
+    }
+    if !writable(dir) {
+        return Err(bad("its folder is not writable"));
+    }
+    Ok(())
 }
 
 /// Prints each run's verdict; failure if any run is incomplete.

@@ -324,6 +324,12 @@ impl Audit {
         (0..top).filter(|s| !self.seen.contains_key(s)).collect()
     }
 
+    /// Every message of the run arrived, but their contents disagree with the run
+    /// end's checksum or counts: damaged data, not a cut-off run.
+    pub fn corrupted(&self) -> bool {
+        self.end.is_some() && self.missing().is_empty() && self.verdict().is_err()
+    }
+
     /// `Ok` if the run ended and every message before its end arrived intact.
     pub fn verdict(&self) -> Result<(), String> {
         let Some(end) = &self.end else {

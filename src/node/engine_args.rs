@@ -1,0 +1,88 @@
+//! What the engine nodes (`md`, `dsmc`) share: their flags, and turning them into a plan
+//! (the runs of every scene) and a bus (a session and the roles to wait for).
+
+use super::{Watch, load, runs_of, wait_for_roles};
+use crate::cli::SceneArgs;
+use crate::config::{EngineKind, Scene};
+use crate::transport::{Mode, TransportArgs};
+use std::path::PathBuf;
+use zenoh::Wait;
+
+/// Flags of an engine node.
+#[derive(Debug, clap::Args)]
+pub struct EngineArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Write DIR/<scene>/<engine>/run-K.csv and run-K.json for every run.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Do not publish: run without a router (summary and --out files only).
+    #[arg(long)]
+    offline: bool,
+    /// Before the first run, wait for these roles to be up (e.g. record,analyze).
+    #[arg(long, value_delimiter = ',', value_name = "ROLES")]
+    wait_for: Vec<String>,
+    /// Encoded messages that may wait for the publishing thread, in MiB: the engine runs
+    /// at most this far ahead of a slow subscriber, then it is slowed.
+    #[arg(long, default_value_t = 64, value_name = "MIB")]
+    queue_mib: usize,
+    #[command(flatten)]
+    transport: TransportArgs,
+}
+
+/// The runs an engine node makes, and the bus it publishes them on.
+pub struct Plan {
+    /// Every scene with the replicas to run.
+    pub runs: Vec<(Scene, Vec<u32>)>,
+    session: Option<zenoh::Session>,
+    watch: Option<Watch>,
+    queue: usize,
+}
+
+impl EngineArgs {
+    /// Loads the scenes (run by `engine`), checks `--run`, opens the session unless
+    /// `--offline` and waits for the `--wait-for` roles.
+    pub fn plan(&self, engine: EngineKind) -> anyhow::Result<Plan> {
+        let runs = load(&self.scene.scene, engine)?
+            .into_iter()
+            .map(|s| {
+                let k = runs_of(&s, self.scene.run)?;
+                Ok((s, k))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let session = if self.offline {
+            None
+        } else {
+            Some(self.transport.open(Mode::Client)?)
+        };
+        let watch = match &session {
+            Some(s) => wait_for_roles(s, &self.wait_for)?,
+            None => None,
+        };
+        Ok(Plan {
+            runs,
+            session,
+            watch,
+            queue: self.queue_mib << 20,
+        })
+    }
+}
+
+/// The bus of one run: session, the roles' watch, the queue size in bytes.
+pub type Bus<'a> = Option<(&'a zenoh::Session, Option<Watch>, usize)>;
+
+impl Plan {
+    /// The bus for one run (None offline).
+    pub fn bus(&self) -> Bus<'_> {
+        self.session
+            .as_ref()
+            .map(|s| (s, self.watch.clone(), self.queue))
+    }
+
+    /// Closes the session.
+    pub fn close(self) {
+        if let Some(s) = self.session {
+            s.close().wait().ok();
+        }
+    }
+}

@@ -1,0 +1,239 @@
+//! `gran-node bench --sweep`: speed against accuracy, and where the methods fail.
+//!
+//! Owns: running one variant of a scene in process (every replica through the engine,
+//! the wire format and the analysis: the bus's code path without the bus), the
+//! [`Point`] it yields (wall and CPU time, the summary's numbers, the HCS collision
+//! rate, each run's outcome and guard warnings), the sweep plans ([`plan`]), their
+//! charts ([`charts`]) and their files ([`output`]). MD replicas of a point run in
+//! parallel (one per core); a DSMC run uses every core itself. So a point's wall time
+//! is what it costs on this machine.
+
+pub mod charts;
+pub mod output;
+pub mod plan;
+
+use super::publish::run_start;
+use crate::analysis::run::RunAnalysis;
+use crate::analysis::summary::summary;
+use crate::analysis::table::{Est, table};
+use crate::config::{EngineKind, Scene};
+use crate::engine::dsmc::Dsmc;
+use crate::engine::md::{Md, Outcome};
+use crate::engine::{CollisionRecord, Control, Observer, Snapshot};
+use crate::protocol::stream::{RunStream, Sink};
+use crate::protocol::{self, Kind};
+use crate::theory;
+use anyhow::Context;
+use cpu_time::ProcessTime;
+use rayon::prelude::*;
+use serde_json::Value;
+use std::time::Instant;
+
+/// One configuration to run: a scene (its `runs` replicas) and where it is charted.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    /// The curve it belongs to ("DSMC dt", "MD n = 0.05", "reference", ...).
+    pub group: String,
+    /// What was varied, as text ("dt = 0.4").
+    pub label: String,
+    /// The varied parameter's value.
+    pub x: f64,
+    /// A second parameter (density, cell size) for two-parameter maps.
+    pub y: f64,
+    /// The scene, with the engine that runs it.
+    pub scene: Scene,
+}
+
+/// How one run ended.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// "completed", "collapsed", "stalled" or "stopped".
+    pub outcome: &'static str,
+    /// Tau reached.
+    pub tau: f64,
+    /// DSMC guard warnings (each once, with the tau it first fired at).
+    pub warnings: Vec<String>,
+}
+
+/// What a variant gave.
+#[derive(Debug, Clone)]
+pub struct Point {
+    /// The variant.
+    pub variant: Variant,
+    /// Wall seconds of all its runs.
+    pub wall: f64,
+    /// CPU seconds of all its runs.
+    pub cpu: f64,
+    /// The analysis summary (as in summary.json).
+    pub summary: Value,
+    /// HCS collisions per unit time over the Boltzmann-Sonine rate 2nσ√(πT)(1 − a2/16),
+    /// on the HCS plateau; mean and SE over runs.
+    pub hcs_rate: Est,
+    /// Clustering onset: per run the first tau >= 10 where the density contrast
+    /// delta/n_H reaches 0.5 (the rule behind tau*); mean and SE over the runs that
+    /// cluster.
+    pub onset: Est,
+    /// Runs that never reached the contrast.
+    pub unclustered: usize,
+    /// Run-averaged n_M/n_H per snapshot: (tau, mean).
+    pub clustering: Vec<(f64, f64)>,
+    /// Per run.
+    pub runs: Vec<RunOutcome>,
+}
+
+impl Point {
+    /// A summary number and its error (None when null).
+    pub fn get(&self, key: &str) -> Option<(f64, f64)> {
+        let v = self.summary[key].as_f64()?;
+        let e = self.summary[format!("{key}_err")].as_f64().unwrap_or(0.0);
+        Some((v, e))
+    }
+
+    /// Engine name.
+    pub fn engine(&self) -> &'static str {
+        self.variant.scene.engine.as_str()
+    }
+}
+
+/// Feeds encoded messages straight into one run's analysis.
+struct Feed<'a>(&'a mut RunAnalysis);
+
+impl Sink for Feed<'_> {
+    fn send(&mut self, _: Kind, m: Vec<u8>) -> Control {
+        if let Ok((h, b)) = protocol::decode(&m) {
+            if h.kind != Kind::Status {
+                self.0.add(&h, &b, &m);
+            }
+        }
+        Control::Continue
+    }
+}
+
+/// Passes snapshots on and no collision records: the sweeps use the snapshot
+/// observables only, and records would cost more than the run.
+struct SnapshotsOnly<'a, O: Observer>(&'a mut O);
+
+impl<O: Observer> Observer for SnapshotsOnly<'_, O> {
+    fn on_collision(&mut self, _: &CollisionRecord) {}
+    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+        self.0.on_snapshot(s)
+    }
+    fn wants_collisions(&self) -> bool {
+        false
+    }
+}
+
+/// Runs every replica of the variant and measures it.
+pub fn run(v: Variant) -> anyhow::Result<Point> {
+    let (cpu, wall) = (ProcessTime::now(), Instant::now());
+    let s = &v.scene;
+    let results: Vec<(RunAnalysis, RunOutcome)> = match s.engine {
+        EngineKind::Md => (0..s.runs)
+            .into_par_iter()
+            .map(|k| run_md(s, k))
+            .collect::<anyhow::Result<_>>()?,
+        EngineKind::Dsmc => (0..s.runs)
+            .map(|k| run_dsmc(s, k))
+            .collect::<anyhow::Result<_>>()?,
+    };
+    let (wall, cpu) = (wall.elapsed().as_secs_f64(), cpu.elapsed().as_secs_f64());
+    let (analyses, runs): (Vec<RunAnalysis>, Vec<RunOutcome>) = results.into_iter().unzip();
+    let refs: Vec<&RunAnalysis> = analyses.iter().collect();
+    let engine = s.engine.as_str();
+    let summary = summary(&s.name, engine, &refs);
+    let t = table(&s.name, engine, &refs);
+    let clustering = t.snapshots.iter().map(|r| (r.tau, r.n_max.mean)).collect();
+    let end = summary["tau_st"].as_f64().unwrap_or(f64::INFINITY);
+    let rates: Vec<f64> = refs
+        .iter()
+        .filter_map(|r| hcs_rate(r, s.density, end))
+        .collect();
+    let onsets: Vec<f64> = refs.iter().filter_map(|r| onset(r)).collect();
+    Ok(Point {
+        unclustered: refs.len() - onsets.len(),
+        onset: Est::of(&onsets),
+        hcs_rate: Est::of(&rates),
+        variant: v,
+        wall,
+        cpu,
+        summary,
+        clustering,
+        runs,
+    })
+}
+
+fn run_md(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
+    let mut an = RunAnalysis::default();
+    let start = run_start(s, "md", k);
+    let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
+    let r = Md::new(s.md_params(k))
+        .with_context(|| s.name.clone())?
+        .run(&mut SnapshotsOnly(&mut stream));
+    let (code, outcome) = match r.outcome {
+        Outcome::Completed => (0, "completed"),
+        Outcome::Stopped => (1, "stopped"),
+        Outcome::Collapsed(_) => (2, "collapsed"),
+        Outcome::Stalled => (3, "stalled"),
+    };
+    stream.finish(code, r.events.collisions, r.tc_fraction(), "")?;
+    let o = RunOutcome {
+        outcome,
+        tau: r.tau,
+        warnings: vec![],
+    };
+    Ok((an, o))
+}
+
+fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
+    let mut an = RunAnalysis::default();
+    let start = run_start(s, "dsmc", k);
+    let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
+    let r = Dsmc::new(s.dsmc_params(k)).run(&mut SnapshotsOnly(&mut stream));
+    let outcome = match r.outcome {
+        crate::engine::dsmc::Outcome::Completed => "completed",
+        crate::engine::dsmc::Outcome::Stopped => "stopped",
+    };
+    stream.finish(0, r.collisions, 0.0, &r.warnings.join("; "))?;
+    let o = RunOutcome {
+        outcome,
+        tau: r.tau,
+        warnings: r.warnings,
+    };
+    Ok((an, o))
+}
+
+/// First tau >= 10 with delta/n_H >= [`CONTRAST`](crate::analysis::derived::CONTRAST).
+fn onset(r: &RunAnalysis) -> Option<f64> {
+    r.rows
+        .values()
+        .find(|x| x.tau >= 10.0 && x.stats.delta >= crate::analysis::derived::CONTRAST)
+        .map(|x| x.tau)
+}
+
+/// The mean over snapshot intervals in [5, end] of 2Δτ / (Δt ν_B(T̄)(1 − a2/16)), ν_B
+/// the Boltzmann frequency at the scene density and √T̄ the logarithmic mean of √T at
+/// the interval's ends (exact for an exponential decay at a constant rate per collision).
+fn hcs_rate(r: &RunAnalysis, density: f64, end: f64) -> Option<f64> {
+    let rows: Vec<_> = r
+        .rows
+        .values()
+        .filter(|x| x.tau >= 5.0 && x.tau <= end)
+        .collect();
+    let ratios: Vec<f64> = rows
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (sa, sb) = (a.stats.temperature.sqrt(), b.stats.temperature.sqrt());
+            let sqrt_t = if (sa - sb).abs() > 1e-12 * sa {
+                (sa - sb) / (sa / sb).ln()
+            } else {
+                sa
+            };
+            let a2 = 0.5 * (a.stats.a2 + b.stats.a2);
+            let nu = theory::boltzmann_collision_frequency(density, sqrt_t * sqrt_t)
+                * theory::collision_frequency_hcs_factor(a2);
+            2.0 * (b.tau - a.tau) / ((b.time - a.time) * nu)
+        })
+        .collect();
+    (!ratios.is_empty()).then(|| ratios.iter().sum::<f64>() / ratios.len() as f64)
+}

@@ -1,0 +1,146 @@
+//! `gran-node bench --sweep ... --quick` as a child process: real runs of every sweep's
+//! corner, their CSV, charts and reading, and the physics each corner must show.
+
+use crate::procs::bin;
+
+/// The rows of a points.csv as (header -> value) maps.
+fn rows(path: &std::path::Path) -> Vec<std::collections::BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).expect("points.csv");
+    let mut lines = text.lines();
+    let head: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    lines
+        .map(|l| {
+            // The last column (warnings) is quoted and may hold commas.
+            let (plain, quoted) = l.split_once(",\"").expect("warnings column");
+            let mut v: Vec<String> = plain.split(',').map(String::from).collect();
+            v.push(quoted.trim_end_matches('"').into());
+            assert_eq!(v.len(), head.len(), "{l}");
+            head.iter().cloned().zip(v).collect()
+        })
+        .collect()
+}
+
+fn num(r: &std::collections::BTreeMap<String, String>, k: &str) -> f64 {
+    r[k].parse()
+        .unwrap_or_else(|_| panic!("{k} = {:?} in {r:?}", r[k]))
+}
+
+#[test]
+fn the_quick_sweeps_chart_speed_against_accuracy_and_map_failures() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("bench");
+    let o = bin()
+        .args([
+            "bench",
+            "--sweep",
+            "hcs",
+            "--sweep",
+            "unstable",
+            "--sweep",
+            "stability",
+            "--quick",
+        ])
+        .args(["--out", out.to_str().expect("utf-8")])
+        .output()
+        .expect("bench");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("[1/"), "progress lines: {err}");
+    for (sweep, stems) in [
+        (
+            "hcs",
+            &[
+                "zeta_vs_wall",
+                "a2_vs_wall",
+                "rate_vs_wall",
+                "dsmc_error_vs_dt",
+            ][..],
+        ),
+        (
+            "unstable",
+            &["onset_vs_wall", "clustering", "md_onset_vs_density"][..],
+        ),
+        ("stability", &["md_map", "md_tau_reached", "dsmc_map"][..]),
+    ] {
+        for s in stems {
+            for ext in ["svg", "png"] {
+                let f = out.join(sweep).join(format!("{s}.{ext}"));
+                assert!(
+                    f.metadata().map(|m| m.len() > 1000).unwrap_or(false),
+                    "{}",
+                    f.display()
+                );
+            }
+        }
+        let html = std::fs::read_to_string(out.join(sweep).join("index.html")).expect("html");
+        assert!(
+            html.contains("<h2>Reading</h2>") && html.contains("points.csv"),
+            "{html}"
+        );
+    }
+    let index = std::fs::read_to_string(out.join("index.html")).expect("index");
+    assert!(index.contains("Without the TC model"), "{index}");
+
+    // HCS: the reference (3e4 particles, 2 runs; SE of zeta ~1.3e-4, of a2 ~2e-4)
+    // meets the issue's DSMC targets: zeta within 1 % of 0.0943, a2 within 0.0015 of
+    // -0.0305.
+    let hcs = rows(&out.join("hcs/points.csv"));
+    let r = &hcs[0];
+    assert_eq!(r["group"], "reference");
+    assert!((num(r, "zeta") / 0.0943 - 1.0).abs() < 0.01, "{r:?}");
+    assert!((num(r, "a2") + 0.0305).abs() < 0.0015, "{r:?}");
+    // DSMC collides at the Boltzmann-Sonine rate per unit real time at every step
+    // size (the Sonine factor 1 - a2/16 is good to O(a2^2) ~ 1e-3; rate SEs ~1e-4).
+    for r in hcs.iter().filter(|r| r["engine"] == "dsmc") {
+        assert!((num(r, "hcs_rate") - 1.0).abs() < 0.003, "{r:?}");
+    }
+    // MD at n = 0.2 runs at Enskog's rate, g0 = 1.31 times Boltzmann's: the floor
+    // MD never goes below. Finite-N (N = 100) and correlation effects stay within 4 %.
+    let md = hcs
+        .iter()
+        .find(|r| r["group"] == "MD n = 0.2")
+        .expect("md n = 0.2");
+    let g0 = gran_node::theory::g0_henderson(0.2);
+    let ratio = num(md, "hcs_rate") / g0;
+    assert!(
+        (ratio - 1.0).abs() < 0.04,
+        "MD rate / Enskog at n = 0.2: {ratio}"
+    );
+    for r in &hcs {
+        assert!(num(r, "wall_s") > 0.0, "{r:?}");
+    }
+
+    // Stability: alpha = 0.3 at n = 0.5 collapses without TC and completes with it;
+    // alpha = 0.9 completes either way.
+    let st = rows(&out.join("stability/points.csv"));
+    let md = |a: &str, tc: bool| {
+        st.iter()
+            .find(|r| r["engine"] == "md" && r["restitution"] == a && (r["tc"].is_empty() != tc))
+            .unwrap_or_else(|| panic!("alpha {a} tc {tc}"))
+    };
+    assert_eq!(num(md("0.3", false), "collapsed"), 1.0);
+    assert_eq!(num(md("0.3", true), "completed"), 1.0);
+    assert_eq!(num(md("0.9", false), "completed"), 1.0);
+    assert!(num(md("0.3", false), "tau_reached_min") < 30.0);
+    // DSMC: a 2-mean-free-time step on 4 lambda_H cells trips both guards; 0.15
+    // only the cell-size guard.
+    let ds = |dt: &str| {
+        st.iter()
+            .find(|r| r["engine"] == "dsmc" && r["dt"] == dt)
+            .expect(dt)
+    };
+    let (w_fine, w_coarse) = (&ds("0.15")["warnings"], &ds("2")["warnings"]);
+    assert!(
+        w_coarse.contains("time step") && w_coarse.contains("cell"),
+        "{w_coarse}"
+    );
+    assert!(
+        !w_fine.contains("time step") && w_fine.contains("cell"),
+        "{w_fine}"
+    );
+}
