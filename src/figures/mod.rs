@@ -102,7 +102,7 @@ pub fn charts(t: &[&Table], summaries: &[&Value]) -> Vec<(&'static str, Chart)> 
     energy.push(haff);
     let mut a2 = snap(|r| r.a2, Mark::Line);
     a2.push(a2_line);
-    let tau = "tau (collisions per particle)";
+    let tau = "τ (binary collisions / N)";
     vec![
         (
             "fig1_energy",
