@@ -99,8 +99,10 @@ fn the_quick_sweeps_chart_speed_against_accuracy_and_map_failures() {
     for r in hcs.iter().filter(|r| r["engine"] == "dsmc") {
         assert!((num(r, "hcs_rate") - 1.0).abs() < 0.003, "{r:?}");
     }
-    // MD at n = 0.2 runs at Enskog's rate, g0 = 1.31 times Boltzmann's: the floor
-    // MD never goes below. Finite-N (N = 100) and correlation effects stay within 4 %.
+    // MD at n = 0.2 runs at Enskog's rate, g0 = 1.31 times Boltzmann's: the test tells
+    // the two apart (31 % apart) and allows 4 % for what Enskog leaves out at N = 100
+    // (finite-N and velocity-correlation corrections, not known in closed form; the
+    // full sweep measured -0.7 %). The statistical SE over 2 runs is ~0.5 %.
     let md = hcs
         .iter()
         .find(|r| r["group"] == "MD n = 0.2")
