@@ -84,6 +84,7 @@ pub struct SceneArgs {
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    init_log();
     let result = match cli.command {
         Command::Run(a) => node::run::main(&a),
         Command::Md(a) => node::md::main(&a),
@@ -102,5 +103,16 @@ pub fn main() -> ExitCode {
             eprintln!("gran-node: {e:#}");
             ExitCode::from(node::exit_code(&e))
         }
+    }
+}
+
+/// Zenoh's own log, on stderr (stdout carries results), when `RUST_LOG` asks for it,
+/// e.g. `RUST_LOG=zenoh=warn`.
+fn init_log() {
+    if let Ok(filter) = tracing_subscriber::EnvFilter::try_from_default_env() {
+        tracing_subscriber::fmt()
+            .with_env_filter(filter)
+            .with_writer(std::io::stderr)
+            .init();
     }
 }

@@ -286,3 +286,45 @@ fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
     let (s, k, r) = (session.clone(), key.to_string(), role.to_string());
     std::thread::spawn(move || gran_node::node::acknowledge(&s, &k, &r));
 }
+
+/// A listener hears other sessions only. The recorder subscribes to `gran/**` and
+/// acknowledges run ends on `gran/ack/...`; delivered to itself, those puts filled its
+/// own 32-message receive queue, which only the acknowledging thread drains: it hung
+/// (seen under load in CI). 40 acknowledgements from the listening session must not
+/// block, and only the other session's message may arrive.
+#[test]
+fn a_listener_never_hears_its_own_acknowledgements() {
+    use zenoh::Wait;
+    let (_router, ep) = router();
+    let (me, other) = (client(&ep), client(&ep));
+    let listener = gran_node::node::listen(&me, "gran/**", "record").expect("listen");
+    std::thread::sleep(Duration::from_millis(300));
+    let acker = me.clone();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for run in 0..40 {
+            let key = format!("gran/data/self-test/md/{run}/run_end");
+            gran_node::node::acknowledge(&acker, &key, "record");
+        }
+        let _ = tx.send(());
+    });
+    assert!(
+        rx.recv_timeout(Duration::from_secs(10)).is_ok(),
+        "acknowledging blocked: the listener's own puts filled its receive queue"
+    );
+    other
+        .put("gran/data/self-test/md/0/status", vec![1u8])
+        .wait()
+        .expect("put");
+    let got = listener
+        .sub
+        .recv_timeout(Duration::from_secs(5))
+        .expect("channel")
+        .expect("the other session's message");
+    assert_eq!(got.key_expr().as_str(), "gran/data/self-test/md/0/status");
+    let more = listener.sub.recv_timeout(Duration::from_millis(500));
+    assert!(
+        matches!(more, Ok(None)),
+        "heard more than the other session's one message"
+    );
+}

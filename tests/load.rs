@@ -7,7 +7,9 @@
 //! per-run rows. So the peak resident size must stay below 300 MB however long the
 //! runs are; it is measured from /proc while they run.
 
-use crate::procs::{audit, finish, read_all, recorder, router, scene_file, spawn, summary_of};
+use crate::procs::{
+    audit, finish, kill, read_all, recorder, router, scene_file, spawn, summary_of,
+};
 use std::time::{Duration, Instant};
 
 /// Peak resident set (VmHWM, bytes) of a running process.
@@ -86,15 +88,19 @@ fn five_engines_at_once_lose_nothing_and_the_listeners_stay_bounded() {
         left.iter().all(Option::is_none),
         "engines did not finish within 240 s"
     );
+    if !failed.is_empty() {
+        let (r, a) = (kill(rec), kill(an));
+        panic!(
+            "engines failed: {failed:?}\nrecorder: {}\nanalyzer: {}",
+            String::from_utf8_lossy(&r.stderr),
+            String::from_utf8_lossy(&a.stderr)
+        );
+    }
     let r = finish(rec, Duration::from_secs(30));
     let a = finish(an, Duration::from_secs(30));
     let (rerr, aerr) = (
         String::from_utf8_lossy(&r.stderr),
         String::from_utf8_lossy(&a.stderr),
-    );
-    assert!(
-        failed.is_empty(),
-        "engines failed: {failed:?}\nrecorder: {rerr}\nanalyzer: {aerr}"
     );
     assert!(r.status.success(), "{rerr}");
     assert!(a.status.success(), "{aerr}");

@@ -63,13 +63,28 @@ pub fn spawn(args: &[&str]) -> Proc {
 /// Waits for a child to exit (at most `limit`), then returns its output.
 pub fn finish(mut p: Proc, limit: Duration) -> Output {
     let end = Instant::now() + limit;
+    let mut timed_out = false;
     while p.0.try_wait().expect("wait").is_none() {
-        assert!(
-            Instant::now() < end,
-            "process did not exit within {limit:?}"
-        );
+        if Instant::now() >= end {
+            timed_out = true;
+            let _ = p.0.kill();
+            break;
+        }
         std::thread::sleep(Duration::from_millis(50));
     }
+    let child = std::mem::replace(&mut p.0, bin().arg("--version").spawn().expect("dummy"));
+    let out = child.wait_with_output().expect("output");
+    assert!(
+        !timed_out,
+        "process did not exit within {limit:?} (killed); its stderr:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Kills a child and returns what it printed.
+pub fn kill(mut p: Proc) -> Output {
+    let _ = p.0.kill();
     let child = std::mem::replace(&mut p.0, bin().arg("--version").spawn().expect("dummy"));
     child.wait_with_output().expect("output")
 }

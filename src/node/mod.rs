@@ -151,6 +151,7 @@ pub fn open_recording(path: &Path) -> anyhow::Result<std::fs::File> {
 /// A node's lossless subscription: a FIFO of at most 32 messages (each at most 8 MiB), so
 /// a slow node back-pressures the publishers instead of growing; plus the node's
 /// liveliness token `gran/alive/<role>/<role>-<pid>` (kept alive with the returned value).
+/// It hears other sessions only: never its own acknowledgements.
 pub struct Listener {
     /// The subscription.
     pub sub: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
@@ -163,6 +164,7 @@ pub fn listen(session: &zenoh::Session, key: &str, role: &str) -> anyhow::Result
     use zenoh::Wait;
     let sub = session
         .declare_subscriber(key)
+        .allowed_origin(zenoh::sample::Locality::Remote)
         .with(zenoh::handlers::FifoChannel::new(32))
         .wait()
         .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
@@ -200,7 +202,14 @@ pub fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
     ) else {
         return;
     };
-    if let Err(e) = session.put(rk.ack(&r, &id), Vec::<u8>::new()).wait() {
+    // Never to this node's own subscriber (a recorder hears `gran/**`: its full receive
+    // queue, drained only by the thread making this put, would deadlock it), and never
+    // dropped under congestion (the engine waits for it).
+    let put = session
+        .put(rk.ack(&r, &id), Vec::<u8>::new())
+        .allowed_destination(zenoh::sample::Locality::Remote)
+        .congestion_control(zenoh::qos::CongestionControl::Block);
+    if let Err(e) = put.wait() {
         eprintln!("gran-node {role}: acknowledging {key}: {e}");
     }
 }
