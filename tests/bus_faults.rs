@@ -272,6 +272,10 @@ fn an_engine_stops_when_the_recorder_it_waits_for_goes_away() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("record node went away mid-run"), "{err}");
+    assert!(
+        err.contains("publishing paused") && err.contains("did not come back within 3 s"),
+        "{err}"
+    );
 }
 
 fn now_ns() -> u64 {

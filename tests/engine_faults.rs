@@ -55,11 +55,17 @@ fn an_engine_killed_mid_run_is_reported_incomplete_and_the_others_go_on() {
     assert!(String::from_utf8_lossy(&r.stdout).contains("run short/md/0: complete"));
     let a = finish(an, Duration::from_secs(30));
     let aerr = String::from_utf8_lossy(&a.stderr);
-    assert!(a.status.success(), "{aerr}");
+    // The analyzer wrote both analyses, and fails for the incomplete one.
+    assert_eq!(a.status.code(), Some(1), "{aerr}");
     assert!(
         aerr.contains("run killed/md/0: its engine is gone"),
         "{aerr}"
     );
+    assert!(
+        aerr.contains("run killed/md/0: ") && aerr.contains("complete = false"),
+        "{aerr}"
+    );
+    assert!(!aerr.contains("run short/md/0: "), "{aerr}");
     let lost = summary_of(&out, "killed/md");
     assert_eq!(lost["complete"], false, "{lost}");
     let why = lost["missing"][0].as_str().expect("missing");
@@ -112,7 +118,9 @@ fn an_analyzer_started_late_fetches_the_metadata_and_names_what_it_lacks() {
     );
     let a = finish(an, Duration::from_secs(30));
     let err = String::from_utf8_lossy(&a.stderr);
-    assert!(a.status.success(), "{err}");
+    // What it lacks makes its analysis incomplete: it says so and fails.
+    assert_eq!(a.status.code(), Some(1), "{err}");
+    assert!(err.contains("complete = false"), "{err}");
     assert!(
         err.contains("joined after its start; metadata from gran/meta/late/md/0"),
         "{err}"
@@ -176,6 +184,10 @@ fn a_full_disk_stops_the_recorder_clearly_and_what_was_written_is_recovered() {
     let eerr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{eerr}");
     assert!(eerr.contains("record node went away mid-run"), "{eerr}");
+    assert!(
+        eerr.contains("publishing paused") && eerr.contains("did not come back within 3 s"),
+        "{eerr}"
+    );
     assert!(!eerr.contains("panicked"), "{eerr}");
     // What was written stays readable.
     let saved = dir.path().join("saved.mcap");

@@ -143,9 +143,20 @@ pub fn recorder(ep: &str, file: &str, extra: &[&str]) -> Proc {
     spawn(&args)
 }
 
-/// `gran-node md --connect EP --scene SCENE --wait-for ROLE`.
+/// `gran-node md --connect EP --scene SCENE --wait-for ROLE --rejoin 3`: a waited-for
+/// node that goes away stops the run after 3 s (30 s by default).
 pub fn engine(ep: &str, scene: &str, role: &str) -> Proc {
-    spawn(&["md", "--connect", ep, "--scene", scene, "--wait-for", role])
+    spawn(&[
+        "md",
+        "--connect",
+        ep,
+        "--scene",
+        scene,
+        "--wait-for",
+        role,
+        "--rejoin",
+        "3",
+    ])
 }
 
 /// Waits (at most `limit`) until `audit` says its run arrived complete; panics with

@@ -1,7 +1,7 @@
 //! Across machines: two network namespaces joined by a veth pair (this test's own test
 //! hosts, created and removed here; root and iproute2 needed, as in CI). The router and
 //! the engine run on host A, the recorder and the live analyzer on host B, over TCP
-//! between their addresses.
+//! between their addresses. A second test restarts the router mid-run.
 
 use crate::util::repo;
 use gran_node::protocol::keys::RunKey;
@@ -29,11 +29,12 @@ fn ip(args: &[&str]) {
 }
 
 impl Hosts {
-    /// Host A has 10.77.0.1, host B 10.77.0.2, on a /30 link of their own.
-    fn new() -> Self {
+    /// Host A has 10.77.0.1, host B 10.77.0.2, on a /30 link of their own; `test`
+    /// tells apart the pairs of tests running at once.
+    fn new(test: u32) -> Self {
         let tag = std::process::id() % 100_000;
-        let (a, b) = (format!("gn-a-{tag}"), format!("gn-b-{tag}"));
-        let (va, vb) = (format!("gva{tag}"), format!("gvb{tag}"));
+        let (a, b) = (format!("gn-a-{tag}-{test}"), format!("gn-b-{tag}-{test}"));
+        let (va, vb) = (format!("gva{tag}x{test}"), format!("gvb{tag}x{test}"));
         ip(&["netns", "add", &a]);
         ip(&["netns", "add", &b]);
         let hosts = Self {
@@ -85,7 +86,7 @@ fn wait(mut c: Child, limit: Duration) -> std::process::Output {
 
 #[test]
 fn engine_on_one_host_recorder_and_analyzer_on_another_lose_nothing() {
-    let hosts = Hosts::new();
+    let hosts = Hosts::new(0);
     let ep = "tcp/10.77.0.1:7447";
     let mut router = hosts.spawn(&hosts.a, &["router", "--listen", ep]);
     std::thread::sleep(Duration::from_millis(700));
@@ -162,4 +163,100 @@ fn engine_on_one_host_recorder_and_analyzer_on_another_lose_nothing() {
         }
     }
     audit.verdict().expect("nothing lost between the hosts");
+}
+
+fn text(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The router on host A is killed mid-run and started again 2 s later. Every node is
+/// a client: they reconnect by themselves. The engine pauses publishing while its
+/// --wait-for nodes are unreachable and resumes when they are back; what was in flight
+/// when the router died may be lost, and then the recorder and the analyzer must say
+/// so, naming the missing sequence numbers, exactly as an audit of the file finds.
+#[test]
+fn a_router_restarted_mid_run_is_rejoined_and_any_loss_is_reported() {
+    let hosts = Hosts::new(1);
+    let ep = "tcp/10.77.0.1:7447";
+    let router = || hosts.spawn(&hosts.a, &["router", "--listen", ep]);
+    let mut first = router();
+    std::thread::sleep(Duration::from_millis(700));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = crate::procs::scene_file(dir.path(), "restart", 200.0, 1.0);
+    let file = dir.path().join("restart.mcap");
+    let analysis = dir.path().join("analysis");
+    let (file_s, analysis_s) = (
+        file.to_str().expect("utf-8"),
+        analysis.to_str().expect("utf-8"),
+    );
+    let rec = hosts.spawn(
+        &hosts.b,
+        &["record", "--connect", ep, "-o", file_s, "--runs", "1"],
+    );
+    let an = hosts.spawn(
+        &hosts.b,
+        &[
+            "analyze",
+            "--connect",
+            ep,
+            "--runs",
+            "1",
+            "--out",
+            analysis_s,
+        ],
+    );
+    // A 1 MiB queue: the engine stalls soon after publishing pauses.
+    let md = hosts.spawn(
+        &hosts.a,
+        &[
+            "md",
+            "--connect",
+            ep,
+            "--scene",
+            scene.to_str().expect("utf-8"),
+            "--wait-for",
+            "record,analyze",
+            "--queue-mib",
+            "1",
+        ],
+    );
+    std::thread::sleep(Duration::from_millis(2500));
+    let _ = first.kill();
+    let _ = first.wait();
+    std::thread::sleep(Duration::from_secs(2));
+    let mut second = router();
+    let md_out = wait(md, Duration::from_secs(120));
+    let rec_out = wait(rec, Duration::from_secs(60));
+    let an_out = wait(an, Duration::from_secs(60));
+    let _ = second.kill();
+    let _ = second.wait();
+    let (me, re, ae) = (text(&md_out), text(&rec_out), text(&an_out));
+    assert!(md_out.status.success(), "{me}");
+    assert!(
+        me.contains("publishing paused") && me.contains("publishing resumed"),
+        "the engine neither paused nor resumed: {me}"
+    );
+    // The run ended normally (its engine was never taken for dead) ...
+    let msgs = crate::procs::read_all(&file);
+    let audit = crate::procs::audit(&msgs);
+    assert!(audit.end.is_some(), "no run end recorded: {re}");
+    assert!(!re.contains("engine is gone"), "{re}");
+    // ... and the recorder's verdict is the file's, loss or not.
+    match audit.verdict() {
+        Ok(()) => {
+            assert!(rec_out.status.success(), "{re}");
+            assert!(an_out.status.success(), "{ae}");
+        }
+        Err(e) => {
+            eprintln!("lost in the restart: {e}");
+            assert_eq!(rec_out.status.code(), Some(1), "{re}");
+            assert!(
+                re.contains(&format!("run restart/md/0: {e}")),
+                "{re}\nfile: {e}"
+            );
+            assert!(!an_out.status.success(), "the analyzer hid the loss: {ae}");
+            let summary = crate::procs::summary_of(&analysis, "restart/md");
+            assert_eq!(summary["complete"], false, "{summary}");
+        }
+    }
 }

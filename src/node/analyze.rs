@@ -49,7 +49,29 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     super::outputs::write_all(&an, &a.out, true)?;
     match damage {
         Some(d) => Err(anyhow::anyhow!(d)),
+        None if a.input.is_empty() => Ok(live_verdict(&an)),
         None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// After a live analysis: every run that did not arrive whole, on stderr, and failure
+/// if there is one (its numbers were computed from what arrived; its summary says so).
+fn live_verdict(an: &Analyzer) -> ExitCode {
+    let mut ok = true;
+    for (rk, r) in &an.runs {
+        if let Err(e) = r.audit.verdict() {
+            ok = false;
+            eprintln!(
+                "gran-node analyze: run {}/{}/{}: {e}; analysed as received (summary.json: \
+                 complete = false)",
+                rk.scene, rk.engine, rk.run
+            );
+        }
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
     }
 }
 
@@ -64,7 +86,7 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     let mut an = Analyzer::default();
     let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
     let mut written = Instant::now();
-    let engines = super::engines::EngineWatch::new(&session)?;
+    let mut engines = super::engines::EngineWatch::new(&session)?;
     let mut asked = std::collections::BTreeSet::new();
     let mut received = std::collections::BTreeMap::new();
     while !stop.requested() {

@@ -22,12 +22,29 @@ pub struct EngineArgs {
     /// Before the first run, wait for these roles to be up (e.g. record,analyze).
     #[arg(long, value_delimiter = ',', value_name = "ROLES")]
     wait_for: Vec<String>,
+    /// Seconds a run waits, publishing paused, for a --wait-for node that went away (or
+    /// for the router, after a restart) to come back before it stops with an error.
+    #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+    rejoin: f64,
     /// Encoded messages that may wait for the publishing thread, in MiB: the engine runs
     /// at most this far ahead of a slow subscriber, then it is slowed.
     #[arg(long, default_value_t = 64, value_name = "MIB")]
     queue_mib: usize,
     #[command(flatten)]
     transport: TransportArgs,
+}
+
+impl EngineArgs {
+    fn rejoin_time(&self) -> anyhow::Result<std::time::Duration> {
+        if !(self.rejoin.is_finite() && self.rejoin >= 0.0) {
+            return Err(super::BadInput(format!(
+                "--rejoin {}: must be a number of seconds >= 0",
+                self.rejoin
+            ))
+            .into());
+        }
+        Ok(std::time::Duration::from_secs_f64(self.rejoin))
+    }
 }
 
 /// The runs an engine node makes, and the bus it publishes them on.
@@ -56,7 +73,7 @@ impl EngineArgs {
             Some(self.transport.open(Mode::Client)?)
         };
         let watch = match &session {
-            Some(s) => wait_for_roles(s, &self.wait_for)?,
+            Some(s) => wait_for_roles(s, &self.wait_for, self.rejoin_time()?)?,
             None => None,
         };
         Ok(Plan {

@@ -17,6 +17,10 @@ use zenoh::Wait;
 /// How long after its token ended a run without a run end counts as lost.
 pub const GRACE: Duration = Duration::from_secs(3);
 
+/// How long after this node itself reconnected (a router restart drops every token) an
+/// engine has to reappear before its run counts as lost: clients retry every 1-4 s.
+pub const REJOIN: Duration = Duration::from_secs(10);
+
 /// (scene, engine, run) of an engine token's key, `gran/alive/<engine>/<scene>-<run>-<pid>`.
 pub fn parse_token(key: &str) -> Option<(String, String, u32)> {
     let rest = key.strip_prefix("gran/alive/")?;
@@ -32,6 +36,9 @@ type Ended = Arc<Mutex<BTreeMap<(String, String, u32), Instant>>>;
 /// Watches the engines' tokens.
 pub struct EngineWatch {
     ended: Ended,
+    session: zenoh::Session,
+    /// When this node was last seen without a router or peer.
+    last_away: Option<Instant>,
     _subs: Vec<zenoh::pubsub::Subscriber<()>>,
 }
 
@@ -41,7 +48,8 @@ impl EngineWatch {
         let ended: Ended = Arc::default();
         let mut subs = Vec::new();
         for engine in ["md", "dsmc"] {
-            let key = format!("gran/alive/{engine}/*");
+            let key =
+                crate::protocol::keys::alive_of(&crate::protocol::keys::Id::new("engine", engine)?);
             let e = ended.clone();
             let sub = session
                 .liveliness()
@@ -63,17 +71,36 @@ impl EngineWatch {
                 .map_err(|e| anyhow::anyhow!("watching {key}: {e}"))?;
             subs.push(sub);
         }
-        Ok(Self { ended, _subs: subs })
+        Ok(Self {
+            ended,
+            session: session.clone(),
+            last_away: None,
+            _subs: subs,
+        })
+    }
+
+    /// Whether this node reaches a router or a peer now.
+    fn connected(&self) -> bool {
+        let info = self.session.info();
+        info.routers_zid().wait().next().is_some() || info.peers_zid().wait().next().is_some()
     }
 
     /// Runs whose token ended at least [`GRACE`] ago, that are not `finished` and whose
     /// last message arrived at least [`GRACE`] ago (`quiet`: a listener still working
     /// through a backlog of the run is not told it is lost); each is returned once.
+    /// Nothing is lost while this node is cut off, nor until [`REJOIN`] after it is back:
+    /// its own broken link ended every token, not the engines.
     pub fn lost(
-        &self,
+        &mut self,
         finished: impl Fn(&RunKey) -> bool,
         quiet: impl Fn(&RunKey) -> bool,
     ) -> Vec<RunKey> {
+        if !self.connected() {
+            self.last_away = Some(Instant::now());
+        }
+        if self.last_away.is_some_and(|t| t.elapsed() < REJOIN) {
+            return vec![];
+        }
         let Ok(mut m) = self.ended.lock() else {
             return vec![];
         };

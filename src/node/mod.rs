@@ -19,12 +19,14 @@ mod queue;
 pub mod record;
 pub mod replay;
 mod report;
+pub mod roles;
 pub mod router;
 pub mod run;
 mod signal;
 pub mod sweep;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};
+pub use roles::{Watch, wait_for_roles};
 use std::path::Path;
 
 /// Exit code for bad input (scene files, arguments).
@@ -67,77 +69,6 @@ pub fn runs_of(scene: &Scene, only: Option<u32>) -> anyhow::Result<Vec<u32>> {
         Some(k) => Ok(vec![k]),
         None => Ok((0..scene.runs).collect()),
     }
-}
-
-/// Liveliness of the roles a run waits for: how many tokens of each are up now.
-#[derive(Clone)]
-pub struct Watch {
-    up: std::sync::Arc<std::sync::Mutex<std::collections::BTreeMap<String, i64>>>,
-    _subs: std::sync::Arc<Vec<zenoh::pubsub::Subscriber<()>>>,
-}
-
-impl Watch {
-    /// The watched roles.
-    pub fn roles(&self) -> Vec<String> {
-        self.up
-            .lock()
-            .map(|m| m.keys().cloned().collect())
-            .unwrap_or_default()
-    }
-
-    /// The first watched role with no token left, if any.
-    pub fn gone(&self) -> Option<String> {
-        let up = self.up.lock().ok()?;
-        up.iter().find(|(_, n)| **n <= 0).map(|(r, _)| r.clone())
-    }
-}
-
-/// Waits (at most 30 s) until a liveliness token of every role in `roles` is up, and
-/// keeps watching them; `None` when no role is asked for.
-pub fn wait_for_roles(session: &zenoh::Session, roles: &[String]) -> anyhow::Result<Option<Watch>> {
-    use std::sync::{Arc, Mutex};
-    use zenoh::Wait;
-    if roles.is_empty() {
-        return Ok(None);
-    }
-    let up = Arc::new(Mutex::new(std::collections::BTreeMap::new()));
-    let mut subs = Vec::new();
-    for role in roles {
-        let id = crate::protocol::keys::Id::new("role", role)?;
-        let key = format!("gran/alive/{id}/*");
-        up.lock()
-            .map_err(|_| anyhow::anyhow!("poisoned"))?
-            .insert(role.clone(), 0i64);
-        let (u, r) = (up.clone(), role.clone());
-        let sub = session
-            .liveliness()
-            .declare_subscriber(&key)
-            .history(true)
-            .callback(move |s| {
-                if let Ok(mut m) = u.lock() {
-                    let d = if s.kind() == zenoh::sample::SampleKind::Put {
-                        1
-                    } else {
-                        -1
-                    };
-                    *m.entry(r.clone()).or_insert(0) += d;
-                }
-            })
-            .wait()
-            .map_err(|e| anyhow::anyhow!("watching {key}: {e}"))?;
-        subs.push(sub);
-    }
-    let watch = Watch {
-        up,
-        _subs: Arc::new(subs),
-    };
-    if !crate::transport::wait_until(std::time::Duration::from_secs(30), || {
-        watch.gone().is_none()
-    }) {
-        let role = watch.gone().unwrap_or_default();
-        anyhow::bail!("--wait-for {role}: no {role} node came up within 30 s");
-    }
-    Ok(Some(watch))
 }
 
 /// Opens a recording, refusing files that are not MCAP with a one-line error.

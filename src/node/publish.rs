@@ -35,13 +35,6 @@ pub struct BusSink {
 
 impl Sink for BusSink {
     fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control {
-        if let Some(gone) = self.watch.as_ref().and_then(super::Watch::gone) {
-            self.error.get_or_insert(anyhow::anyhow!(
-                "the {gone} node went away mid-run (--wait-for {gone}); stopping rather than \
-                 publishing into the void"
-            ));
-            return Control::Stop;
-        }
         if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
             self.error.get_or_insert(e);
             return Control::Stop;
@@ -53,6 +46,11 @@ impl Sink for BusSink {
 }
 
 impl BusSink {
+    /// The run as messages name it: `<scene> run <k>`.
+    fn name(&self) -> String {
+        format!("{} run {}", self.run.scene, self.run.run)
+    }
+
     /// Publishes what is still queued, stops the thread, and returns the first error.
     pub fn close(mut self) -> anyhow::Result<()> {
         self.queue.close();
@@ -87,8 +85,12 @@ impl BusSink {
             if waiting.is_empty() {
                 return Ok(());
             }
-            if let Some(gone) = watch.gone() {
-                anyhow::bail!("the {gone} node went away before acknowledging the end of the run");
+            if let Err(gone) = watch.wait_back(&self.name()) {
+                anyhow::bail!(
+                    "the {gone} node went away before acknowledging the end of the run and \
+                     did not come back within {:.0} s",
+                    watch.rejoin().as_secs_f64()
+                );
             }
             if std::time::Instant::now() > end {
                 anyhow::bail!(
@@ -102,18 +104,40 @@ impl BusSink {
 }
 
 /// The publishing thread: puts queued messages until the queue closes or a put fails.
+/// Before each put, every `--wait-for` role must be up: while one is away (a router
+/// restart drops them all), publishing pauses, so that little is put into the void;
+/// if it stays away past the rejoin time, the run fails.
 fn publisher(
     session: zenoh::Session,
     queue: Arc<ByteQueue<Outgoing>>,
     failed: Arc<Mutex<Option<anyhow::Error>>>,
+    watch: Option<(super::Watch, String)>,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
+        let fail = |e: anyhow::Error| {
+            if let Ok(mut f) = failed.lock() {
+                f.get_or_insert(e);
+            }
+        };
+        let mut dead = false;
         while let Some((key, kind, bytes)) = queue.pop() {
-            if let Err(e) = transport::put(&session, &key, kind, bytes) {
-                if let Ok(mut f) = failed.lock() {
-                    f.get_or_insert(e);
+            if dead {
+                continue; // Keep draining so that the engine never blocks on a dead queue.
+            }
+            if let Some((w, who)) = &watch {
+                if let Err(gone) = w.wait_back(who) {
+                    fail(anyhow::anyhow!(
+                        "the {gone} node went away mid-run (--wait-for {gone}) and did not \
+                         come back within {:.0} s; stopping rather than publishing into the void",
+                        w.rejoin().as_secs_f64()
+                    ));
+                    dead = true;
+                    continue;
                 }
-                // Keep draining so that the engine never blocks on a dead queue.
+            }
+            if let Err(e) = transport::put(&session, &key, kind, bytes) {
+                fail(e);
+                dead = true;
             }
         }
     })
@@ -219,7 +243,13 @@ pub fn stream(
     };
     let queue = Arc::new(ByteQueue::new(queue_bytes));
     let failed = Arc::new(Mutex::new(None));
-    let worker = Some(publisher(session.clone(), queue.clone(), failed.clone()));
+    let who = format!("{} run {k}", scene.name);
+    let worker = Some(publisher(
+        session.clone(),
+        queue.clone(),
+        failed.clone(),
+        watch.clone().map(|w| (w, who)),
+    ));
     let sink = BusSink {
         queue,
         worker,

@@ -66,7 +66,7 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let (mut ended, mut last_msg, mut last_flush) = (0u32, None::<Instant>, Instant::now());
     let mut rejected = 0u64;
     let mut scalars = crate::record::scalars::Scalars::default();
-    let engines = super::engines::EngineWatch::new(&session)?;
+    let mut engines = super::engines::EngineWatch::new(&session)?;
     let mut last_tau: BTreeMap<RunKey, (f64, Instant)> = BTreeMap::new();
     let mut lost = std::collections::BTreeSet::new();
     while !stop.requested() {

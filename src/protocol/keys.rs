@@ -157,6 +157,11 @@ pub fn alive(role: &Id, id: &Id) -> String {
     format!("gran/alive/{role}/{id}")
 }
 
+/// Key expression of every liveliness token of `role`.
+pub fn alive_of(role: &Id) -> String {
+    format!("gran/alive/{role}/*")
+}
+
 /// Key of an analysis result.
 pub fn analysis(scene: &Id, engine: &Id, what: &Id) -> String {
     format!("gran/analysis/{scene}/{engine}/{what}")
