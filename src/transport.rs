@@ -118,6 +118,18 @@ impl TransportArgs {
                 .next()
                 .unwrap_or("")
                 .trim_end_matches(['!', '.']);
+            if let Some(ep) = connect.iter().find(|ep| answers(ep)) {
+                return anyhow::anyhow!(
+                    "the zenoh router at {ep} answered but refused this node: the TLS handshake \
+                     or the login failed. Check, in {}, transport/link/tls/root_ca_certificate \
+                     (it must have signed the router's certificate, which must name the host) \
+                     and transport/auth/usrpwd user and password; RUST_LOG=zenoh=warn shows \
+                     zenoh's reason",
+                    self.config
+                        .as_ref()
+                        .map_or("the zenoh config".into(), |p| p.display().to_string())
+                );
+            }
             anyhow::anyhow!(
                 "cannot reach a zenoh router at {} ({why}); start one with `gran-node router` \
                  (or pass --connect ENDPOINT)",
@@ -133,6 +145,25 @@ impl TransportArgs {
         }
         Ok(session)
     }
+}
+
+/// Whether something accepts TCP connections at a `tcp/` or `tls/` endpoint (within 1 s):
+/// tells a router that refused this node from one that is not there.
+fn answers(endpoint: &str) -> bool {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let Some(addr) = endpoint
+        .strip_prefix("tcp/")
+        .or_else(|| endpoint.strip_prefix("tls/"))
+    else {
+        return false;
+    };
+    let addr = addr.split(['#', '?']).next().unwrap_or(addr);
+    let Ok(addrs) = addr.to_socket_addrs() else {
+        return false;
+    };
+    addrs
+        .into_iter()
+        .any(|a| TcpStream::connect_timeout(&a, Duration::from_secs(1)).is_ok())
 }
 
 fn set(c: &mut zenoh::Config, key: &str, value: &str) -> anyhow::Result<()> {

@@ -87,7 +87,15 @@ fn a_recording_holds_every_message_and_replays_in_order() {
 
 #[test]
 fn the_shipped_zenoh_configs_work() {
-    for f in ["router.json5", "router-lan.json5", "client.json5"] {
+    for f in [
+        "router.json5",
+        "router-lan.json5",
+        "client.json5",
+        "router-tls.json5",
+        "engine-tls.json5",
+        "analyzer-tls.json5",
+        "recorder-tls.json5",
+    ] {
         let p = repo(&format!("nodes/zenoh/{f}"));
         zenoh::Config::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     }

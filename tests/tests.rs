@@ -14,6 +14,7 @@ mod md_physics;
 mod procs;
 mod recordings;
 mod run_cli;
+mod security;
 mod two_hosts;
 mod util;
 mod wire;

@@ -81,7 +81,7 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     use zenoh::Wait;
     let stop = super::signal::Stop::install();
     let session = a.transport.open(crate::transport::Mode::Client)?;
-    let listener = super::listen(&session, &a.key, "analyze")?;
+    let listener = super::listen(&session, &a.key, crate::protocol::keys::ANALYZER_ROLE)?;
     let sub = &listener.sub;
     let mut an = Analyzer::default();
     let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
@@ -107,7 +107,7 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
                 if !lost_before {
                     ended += 1;
                 }
-                super::acknowledge(&session, &key, "analyze");
+                super::acknowledge(&session, &key, crate::protocol::keys::ANALYZER_ROLE);
                 publish_summaries(&session, &an);
                 super::outputs::write_all(&an, &a.out, false)?;
                 written = Instant::now();

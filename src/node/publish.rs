@@ -28,7 +28,7 @@ pub struct BusSink {
     watch: Option<super::Watch>,
     /// Roles that acknowledged this run's end (filled by the ack subscriber).
     acked: Arc<Mutex<std::collections::BTreeSet<String>>>,
-    _acks: Option<zenoh::pubsub::Subscriber<()>>,
+    _acks: Vec<zenoh::pubsub::Subscriber<()>>,
     /// First publishing error, if any (the run stops on it).
     pub error: Option<anyhow::Error>,
 }
@@ -222,24 +222,8 @@ pub fn stream(
     let producer = crate::config::splitmix64(u64::from(std::process::id()) ^ u64::from(k) << 32);
     let acked = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
     let acks = match &watch {
-        None => None,
-        Some(_) => {
-            let a = acked.clone();
-            let key = run.acks();
-            let sub = session
-                .declare_subscriber(&key)
-                .callback(move |s| {
-                    // gran/ack/<scene>/<engine>/<run>/<role>/<id>
-                    if let Some(role) = s.key_expr().as_str().rsplit('/').nth(1) {
-                        if let Ok(mut set) = a.lock() {
-                            set.insert(role.to_string());
-                        }
-                    }
-                })
-                .wait()
-                .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
-            Some(sub)
-        }
+        None => Vec::new(),
+        Some(_) => ack_subscribers(session, &run, &acked)?,
     };
     let queue = Arc::new(ByteQueue::new(queue_bytes));
     let failed = Arc::new(Mutex::new(None));
@@ -265,4 +249,29 @@ pub fn stream(
     Ok(RunStream::new(sink, &start, producer)
         .context("encoding the run start")?
         .with_full_every(scene.full_every))
+}
+
+/// Subscribes to the acknowledgements of `run`'s end, noting each role that sent one.
+fn ack_subscribers(
+    session: &zenoh::Session,
+    run: &RunKey,
+    acked: &Arc<Mutex<std::collections::BTreeSet<String>>>,
+) -> anyhow::Result<Vec<zenoh::pubsub::Subscriber<()>>> {
+    let mut subs = Vec::new();
+    for key in run.acks() {
+        let a = acked.clone();
+        let sub = session
+            .declare_subscriber(&key)
+            .callback(move |s| {
+                if let Some(role) = RunKey::ack_role(s.key_expr().as_str()) {
+                    if let Ok(mut set) = a.lock() {
+                        set.insert(role.to_string());
+                    }
+                }
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
+        subs.push(sub);
+    }
+    Ok(subs)
 }

@@ -7,13 +7,17 @@
 //! | `gran/data/<scene>/<engine>/<run>/<kind>` | a [`super::Kind`] message | engines | recorder, analyzer |
 //! | `gran/meta/<scene>/<engine>/<run>` | [`super::RunStart`] (queryable) | engines | late joiners |
 //! | `gran/alive/<role>/<id>` | liveliness token | every node | every node |
-//! | `gran/ack/<scene>/<engine>/<run>/<role>/<id>` | empty: "run end received" | recorder, analyzer | the engine (closes only after its `--wait-for` roles acked) |
+//! | `gran/ack/<scene>/<engine>/<run>/<role>/<id>` | empty: "run end received" | recorder | the engine (closes only after its `--wait-for` roles acked) |
 //! | `gran/analysis/<scene>/<engine>/<what>` | analysis results | analyzer | recorder (never re-ingested as data) |
+//! | `gran/analysis/<scene>/<engine>/<run>/ack/<id>` | empty: the analyzer's "run end received" | analyzer | the engine |
 //!
 //! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces.
 
 use super::Kind;
 use std::fmt;
+
+/// The role name of the analyzer (`--wait-for analyze`).
+pub const ANALYZER_ROLE: &str = "analyze";
 
 /// Everything gran-node publishes.
 pub const ALL: &str = "gran/**";
@@ -106,16 +110,34 @@ impl RunKey {
     }
 
     /// Key on which node `id` of `role` acknowledges having received this run's end.
+    /// The analyzer's acknowledgement is one of its results, on the analysis plane: an
+    /// analyzer publishes nowhere else (the access rules of the TLS router rely on it).
     pub fn ack(&self, role: &Id, id: &Id) -> String {
-        format!(
-            "gran/ack/{}/{}/{}/{role}/{id}",
-            self.scene, self.engine, self.run
-        )
+        let (s, e, r) = (&self.scene, &self.engine, self.run);
+        if role.as_str() == ANALYZER_ROLE {
+            format!("gran/analysis/{s}/{e}/{r}/ack/{id}")
+        } else {
+            format!("gran/ack/{s}/{e}/{r}/{role}/{id}")
+        }
     }
 
-    /// Key expression matching every acknowledgement of this run.
-    pub fn acks(&self) -> String {
-        format!("gran/ack/{}/{}/{}/*/*", self.scene, self.engine, self.run)
+    /// Key expressions matching every acknowledgement of this run.
+    pub fn acks(&self) -> [String; 2] {
+        let (s, e, r) = (&self.scene, &self.engine, self.run);
+        [
+            format!("gran/ack/{s}/{e}/{r}/*/*"),
+            format!("gran/analysis/{s}/{e}/{r}/ack/*"),
+        ]
+    }
+
+    /// The role that sent the acknowledgement on `key` (a key of [`Self::ack`]).
+    pub fn ack_role(key: &str) -> Option<&str> {
+        let c: Vec<&str> = key.split('/').collect();
+        match c.as_slice() {
+            ["gran", "ack", _, _, _, role, _] => Some(role),
+            ["gran", "analysis", _, _, _, "ack", _] => Some(ANALYZER_ROLE),
+            _ => None,
+        }
     }
 
     /// Parses a data key back into its run and kind.
@@ -193,5 +215,17 @@ mod tests {
         }
         assert_eq!(data_filter(None, Some(&id("dsmc"))), "gran/data/*/dsmc/**");
         assert_eq!(alive(&id("record"), &id("r1")), "gran/alive/record/r1");
+        // Acknowledgements: the analyzer's on the analysis plane, each matched by acks().
+        for (role, key) in [
+            ("record", "gran/ack/paper-md-n0.05/md/3/record/r-1"),
+            ("analyze", "gran/analysis/paper-md-n0.05/md/3/ack/r-1"),
+        ] {
+            let k = rk.ack(&id(role), &id("r-1"));
+            assert_eq!(k, key);
+            assert_eq!(RunKey::ack_role(&k), Some(role));
+            let ke = |s: &str| zenoh::key_expr::KeyExpr::try_from(s.to_string()).expect("ke");
+            assert!(rk.acks().iter().any(|e| ke(e).intersects(&ke(&k))), "{k}");
+        }
+        assert_eq!(RunKey::ack_role("gran/analysis/a/md/3/summary"), None);
     }
 }

@@ -1,0 +1,407 @@
+//! Security across machines: nodes listen on loopback unless told otherwise; the TLS
+//! router of `nodes/zenoh/router-tls.json5` (certificates made by the shipped
+//! `make-certs.sh`, in a folder of the test's own) carries a whole run for engine,
+//! recorder and analyzer logged in with the shipped client configs; its access rules
+//! let an analyzer read data but publish only analysis results; a wrong password, a
+//! foreign certificate authority or plain TCP are refused at once, in one clear line.
+
+use crate::procs::{free_port, read_all, summary_of};
+use crate::util::repo;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+/// Certificates and users of a TLS router, made by `nodes/zenoh/make-certs.sh`.
+struct Certs {
+    dir: tempfile::TempDir,
+}
+
+impl Certs {
+    fn new() -> Self {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let out = Command::new("sh")
+            .arg(repo("nodes/zenoh/make-certs.sh"))
+            .arg("certs")
+            .current_dir(dir.path())
+            .output()
+            .expect("sh");
+        assert!(
+            out.status.success(),
+            "make-certs.sh (needs openssl): {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Self { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// The node `args` run from the certificates' folder (the configs name `certs/...`).
+    fn spawn(&self, args: &[&str]) -> Node {
+        let child = Command::new(env!("CARGO_BIN_EXE_gran-node"))
+            .args(args)
+            .current_dir(self.path())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        Node(Some(child))
+    }
+
+    /// A TLS router on a free loopback port; returns it and the endpoint clients use
+    /// (`localhost`, a name in its certificate).
+    fn router(&self) -> (Node, String) {
+        let port = free_port();
+        let mut r = self.spawn(&[
+            "router",
+            "--config",
+            &config("router-tls"),
+            "--listen",
+            &format!("tls/127.0.0.1:{port}"),
+        ]);
+        let line = first_line(&mut r);
+        assert!(line.contains("listening on tls/"), "router: {line}");
+        (r, format!("tls/localhost:{port}"))
+    }
+
+    /// A session logged in as `role` (engine, analyzer, recorder) with its shipped config.
+    fn session(&self, role: &str, ep: &str) -> zenoh::Session {
+        let mut c = zenoh::Config::from_file(config(&format!("{role}-tls"))).expect("config");
+        let ca = self.path().join("certs/ca.pem");
+        c.insert_json5(
+            "transport/link/tls/root_ca_certificate",
+            &format!("{:?}", ca.to_str().expect("utf-8")),
+        )
+        .expect("ca");
+        c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+            .expect("connect");
+        zenoh::open(c).wait().expect("log in")
+    }
+}
+
+fn config(name: &str) -> String {
+    repo(&format!("nodes/zenoh/{name}.json5"))
+        .to_str()
+        .expect("utf-8")
+        .to_string()
+}
+
+/// A child process killed when dropped.
+struct Node(Option<Child>);
+
+impl Node {
+    fn finish(mut self, limit: Duration) -> Output {
+        let mut c = self.0.take().expect("child");
+        let end = Instant::now() + limit;
+        while c.try_wait().expect("wait").is_none() {
+            if Instant::now() > end {
+                let _ = c.kill();
+                let o = c.wait_with_output().expect("output");
+                panic!(
+                    "did not exit within {limit:?}: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        c.wait_with_output().expect("output")
+    }
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// The first line a node prints on stdout (a router prints where it listens once up).
+fn first_line(node: &mut Node) -> String {
+    let mut line = String::new();
+    let stdout = node
+        .0
+        .as_mut()
+        .and_then(|c| c.stdout.take())
+        .expect("stdout");
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line).expect("read");
+    line
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_tls_router_with_logins_and_access_rules_carries_a_whole_run() {
+    let certs = Certs::new();
+    let (_router, ep) = certs.router();
+    let file = certs.path().join("secure.mcap");
+    let out = certs.path().join("analysis");
+    let (file_s, out_s) = (file.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
+    let (rc, ac, ec) = (
+        config("recorder-tls"),
+        config("analyzer-tls"),
+        config("engine-tls"),
+    );
+    let rec = certs.spawn(&[
+        "record",
+        "--config",
+        &rc,
+        "--connect",
+        &ep,
+        "-o",
+        file_s,
+        "--runs",
+        "1",
+    ]);
+    let an = certs.spawn(&[
+        "analyze",
+        "--config",
+        &ac,
+        "--connect",
+        &ep,
+        "--runs",
+        "1",
+        "--out",
+        out_s,
+    ]);
+    let scene = repo("nodes/demo.toml");
+    let md = certs.spawn(&[
+        "md",
+        "--config",
+        &ec,
+        "--connect",
+        &ep,
+        "--scene",
+        scene.to_str().expect("utf-8"),
+        "--wait-for",
+        "record,analyze",
+        "--rejoin",
+        "3",
+    ]);
+    // The engine ends only once both listeners acknowledged: the analyzer's
+    // acknowledgement is on gran/analysis/**, the only plane it may publish on.
+    let m = md.finish(Duration::from_secs(60));
+    assert!(m.status.success(), "{}", err(&m));
+    let r = rec.finish(Duration::from_secs(30));
+    assert!(r.status.success(), "{}", err(&r));
+    let a = an.finish(Duration::from_secs(30));
+    assert!(a.status.success(), "{}", err(&a));
+    crate::procs::audit(&read_all(&file))
+        .verdict()
+        .expect("the whole run recorded over TLS");
+    assert_eq!(summary_of(&out, "demo/md")["complete"], true);
+}
+
+/// Waits for the next sample on `sub` (at most 5 s).
+fn next(
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+) -> String {
+    sub.recv_timeout(Duration::from_secs(5))
+        .expect("channel")
+        .map(|s| s.key_expr().as_str().to_string())
+        .unwrap_or_else(|| "nothing".into())
+}
+
+#[test]
+fn the_access_rules_let_an_analyzer_read_data_and_publish_only_analysis() {
+    let certs = Certs::new();
+    let (_router, ep) = certs.router();
+    let (engine, analyzer, recorder) = (
+        certs.session("engine", &ep),
+        certs.session("analyzer", &ep),
+        certs.session("recorder", &ep),
+    );
+    let everything = recorder.declare_subscriber("gran/**").wait().expect("sub");
+    let data = analyzer
+        .declare_subscriber("gran/data/**")
+        .wait()
+        .expect("sub");
+    // Not on the analyzer's list: its subscription to acknowledgements gets nothing.
+    let acks = analyzer
+        .declare_subscriber("gran/ack/**")
+        .wait()
+        .expect("sub");
+    std::thread::sleep(Duration::from_millis(500));
+    // Through the router only (a session also delivers to its own subscribers).
+    let put = |s: &zenoh::Session, k: &str| {
+        s.put(k, vec![1u8])
+            .allowed_destination(zenoh::sample::Locality::Remote)
+            .wait()
+            .expect("put")
+    };
+    // One publisher's puts arrive in order: a denied put, then an allowed one; if the
+    // denied one got through, it would be the first to arrive.
+    put(&engine, "gran/data/acl/md/0/status");
+    assert_eq!(
+        next(&data),
+        "gran/data/acl/md/0/status",
+        "the analyzer reads data"
+    );
+    assert_eq!(next(&everything), "gran/data/acl/md/0/status");
+    for denied in [
+        "gran/data/acl/md/0/snapshot",
+        "gran/meta/acl/md/0",
+        "gran/ack/acl/md/0/record/x",
+    ] {
+        put(&analyzer, denied);
+        put(&analyzer, "gran/analysis/acl/md/summary");
+        assert_eq!(
+            next(&everything),
+            "gran/analysis/acl/md/summary",
+            "the analyzer's put on {denied} was let through"
+        );
+    }
+    // Engines may not publish analysis results either.
+    put(&engine, "gran/analysis/acl/md/summary");
+    put(&engine, "gran/data/acl/md/0/run_end");
+    assert_eq!(next(&everything), "gran/data/acl/md/0/run_end");
+    put(&recorder, "gran/ack/acl/md/0/record/r-1");
+    put(&engine, "gran/data/acl/md/0/collisions");
+    assert_eq!(next(&data), "gran/data/acl/md/0/run_end");
+    assert_eq!(next(&data), "gran/data/acl/md/0/collisions");
+    assert!(
+        matches!(acks.try_recv(), Ok(None)),
+        "the analyzer heard an acknowledgement"
+    );
+    // Metadata for late joiners: the engine answers the analyzer, not the recorder.
+    let _meta = engine
+        .declare_queryable("gran/meta/acl/md/0")
+        .callback(|q| {
+            let _ = q.reply(q.key_expr().clone(), vec![7u8]).wait();
+        })
+        .wait()
+        .expect("queryable");
+    std::thread::sleep(Duration::from_millis(300));
+    let answers = |s: &zenoh::Session| {
+        s.get("gran/meta/acl/md/0")
+            .timeout(Duration::from_secs(2))
+            .wait()
+            .expect("get")
+            .iter()
+            .filter(|r| r.result().is_ok())
+            .count()
+    };
+    assert_eq!(
+        answers(&analyzer),
+        1,
+        "the analyzer gets the run's metadata"
+    );
+    assert_eq!(answers(&recorder), 0, "the recorder may not query");
+}
+
+#[test]
+fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line() {
+    let certs = Certs::new();
+    let (_router, ep) = certs.router();
+    let write = |name: &str, from: &str, to: &str| -> PathBuf {
+        let text = std::fs::read_to_string(config("analyzer-tls")).expect("config");
+        assert!(text.contains(from), "{from}");
+        let p = certs.path().join(name);
+        std::fs::write(&p, text.replace(from, to)).expect("write");
+        p
+    };
+    let wrong_password = write("wrong.json5", "analyzer-secret-change-me", "guess");
+    let other = certs.path().join("other");
+    std::fs::create_dir(&other).expect("mkdir");
+    let made = Command::new("sh")
+        .arg(repo("nodes/zenoh/make-certs.sh"))
+        .arg("certs")
+        .current_dir(&other)
+        .output()
+        .expect("sh");
+    assert!(made.status.success());
+    let foreign_ca = write("foreign.json5", "certs/ca.pem", "other/certs/ca.pem");
+    let port = ep.rsplit(':').next().expect("port");
+    let plain = format!("tcp/127.0.0.1:{port}");
+    for (cfg, endpoint) in [
+        (wrong_password.clone(), ep.as_str()),
+        (foreign_ca.clone(), ep.as_str()),
+        (PathBuf::from(config("analyzer-tls")), plain.as_str()),
+    ] {
+        let start = Instant::now();
+        let out_dir = certs.path().join("never");
+        let o = certs
+            .spawn(&[
+                "analyze",
+                "--config",
+                cfg.to_str().expect("utf-8"),
+                "--connect",
+                endpoint,
+                "--runs",
+                "1",
+                "--out",
+                out_dir.to_str().expect("utf-8"),
+            ])
+            .finish(Duration::from_secs(20));
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
+        assert!(
+            e.contains(&format!(
+                "router at {endpoint} answered but refused this node"
+            )) && e.contains(cfg.file_name().expect("name").to_str().expect("utf-8")),
+            "{e}"
+        );
+        assert!(!e.contains("panicked"), "{e}");
+        // Refused at once, not retried in silence (the bound is the test's patience).
+        assert!(start.elapsed() < Duration::from_secs(20));
+    }
+}
+
+#[test]
+fn by_default_a_router_listens_on_loopback_only() {
+    // A network namespace of its own: the default port 7447 is free there, and the
+    // namespace has an interface besides loopback that the router must not use.
+    let ns = format!("gn-lo-{}", std::process::id() % 100_000);
+    let ip = |args: &[&str]| {
+        let o = Command::new("ip")
+            .args(args)
+            .output()
+            .expect("ip (iproute2)");
+        assert!(
+            o.status.success(),
+            "ip {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    ip(&["netns", "add", &ns]);
+    struct Del(String);
+    impl Drop for Del {
+        fn drop(&mut self) {
+            let _ = Command::new("ip").args(["netns", "del", &self.0]).output();
+        }
+    }
+    let _del = Del(ns.clone());
+    ip(&["-n", &ns, "link", "set", "lo", "up"]);
+    ip(&[
+        "-n", &ns, "link", "add", "gn-v0", "type", "veth", "peer", "name", "gn-v1",
+    ]);
+    ip(&["-n", &ns, "addr", "add", "10.78.0.1/24", "dev", "gn-v0"]);
+    ip(&["-n", &ns, "link", "set", "gn-v0", "up"]);
+    ip(&["-n", &ns, "link", "set", "gn-v1", "up"]);
+    let mut child = Node(Some(
+        Command::new("ip")
+            .args([
+                "netns",
+                "exec",
+                &ns,
+                env!("CARGO_BIN_EXE_gran-node"),
+                "router",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("router"),
+    ));
+    let line = first_line(&mut child);
+    assert!(
+        line.contains("listening on tcp/127.0.0.1:7447") && !line.contains("10.78.0.1"),
+        "{line}"
+    );
+    assert_eq!(line.matches("tcp/").count(), 1, "{line}");
+}
