@@ -220,7 +220,13 @@ fn a_router_restarted_mid_run_is_rejoined_and_any_loss_is_reported() {
             "1",
         ],
     );
-    std::thread::sleep(Duration::from_millis(2500));
+    // Kill the router once the run is flowing: the recording (flushed every second)
+    // holds more than 1 MB, i.e. a few snapshots of 16000 disks.
+    let end = Instant::now() + Duration::from_secs(30);
+    while std::fs::metadata(&file).map_or(0, |m| m.len()) < 1 << 20 {
+        assert!(Instant::now() < end, "the run never got going");
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let _ = first.kill();
     let _ = first.wait();
     std::thread::sleep(Duration::from_secs(2));
