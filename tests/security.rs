@@ -5,10 +5,10 @@
 //! let an analyzer read data but publish only analysis results; a wrong password, a
 //! foreign certificate authority or plain TCP are refused at once, in one clear line.
 
-use crate::procs::{free_port, read_all, summary_of};
+use crate::procs::{Proc, finish, free_port, ip, read_all, summary_of};
 use crate::util::repo;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
@@ -39,7 +39,7 @@ impl Certs {
     }
 
     /// The node `args` run from the certificates' folder (the configs name `certs/...`).
-    fn spawn(&self, args: &[&str]) -> Node {
+    fn spawn(&self, args: &[&str]) -> Proc {
         let child = Command::new(env!("CARGO_BIN_EXE_gran-node"))
             .args(args)
             .current_dir(self.path())
@@ -47,12 +47,12 @@ impl Certs {
             .stderr(Stdio::piped())
             .spawn()
             .expect("spawn");
-        Node(Some(child))
+        Proc(child)
     }
 
     /// A TLS router on a free loopback port; returns it and the endpoint clients use
     /// (`localhost`, a name in its certificate).
-    fn router(&self) -> (Node, String) {
+    fn router(&self) -> (Proc, String) {
         let port = free_port();
         let mut r = self.spawn(&[
             "router",
@@ -88,45 +88,10 @@ fn config(name: &str) -> String {
         .to_string()
 }
 
-/// A child process killed when dropped.
-struct Node(Option<Child>);
-
-impl Node {
-    fn finish(mut self, limit: Duration) -> Output {
-        let mut c = self.0.take().expect("child");
-        let end = Instant::now() + limit;
-        while c.try_wait().expect("wait").is_none() {
-            if Instant::now() > end {
-                let _ = c.kill();
-                let o = c.wait_with_output().expect("output");
-                panic!(
-                    "did not exit within {limit:?}: {}",
-                    String::from_utf8_lossy(&o.stderr)
-                );
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        c.wait_with_output().expect("output")
-    }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(c) = &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
 /// The first line a node prints on stdout (a router prints where it listens once up).
-fn first_line(node: &mut Node) -> String {
+fn first_line(node: &mut Proc) -> String {
     let mut line = String::new();
-    let stdout = node
-        .0
-        .as_mut()
-        .and_then(|c| c.stdout.take())
-        .expect("stdout");
+    let stdout = node.0.stdout.take().expect("stdout");
     std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line).expect("read");
     line
 }
@@ -185,11 +150,11 @@ fn a_tls_router_with_logins_and_access_rules_carries_a_whole_run() {
     ]);
     // The engine ends only once both listeners acknowledged: the analyzer's
     // acknowledgement is on gran/analysis/**, the only plane it may publish on.
-    let m = md.finish(Duration::from_secs(60));
+    let m = finish(md, Duration::from_secs(60));
     assert!(m.status.success(), "{}", err(&m));
-    let r = rec.finish(Duration::from_secs(30));
+    let r = finish(rec, Duration::from_secs(30));
     assert!(r.status.success(), "{}", err(&r));
-    let a = an.finish(Duration::from_secs(30));
+    let a = finish(an, Duration::from_secs(30));
     assert!(a.status.success(), "{}", err(&a));
     crate::procs::audit(&read_all(&file))
         .verdict()
@@ -325,8 +290,8 @@ fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line()
     ] {
         let start = Instant::now();
         let out_dir = certs.path().join("never");
-        let o = certs
-            .spawn(&[
+        let o = finish(
+            certs.spawn(&[
                 "analyze",
                 "--config",
                 cfg.to_str().expect("utf-8"),
@@ -336,8 +301,9 @@ fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line()
                 "1",
                 "--out",
                 out_dir.to_str().expect("utf-8"),
-            ])
-            .finish(Duration::from_secs(20));
+            ]),
+            Duration::from_secs(20),
+        );
         let e = err(&o);
         assert_eq!(o.status.code(), Some(1), "{e}");
         assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
@@ -358,17 +324,6 @@ fn by_default_a_router_listens_on_loopback_only() {
     // A network namespace of its own: the default port 7447 is free there, and the
     // namespace has an interface besides loopback that the router must not use.
     let ns = format!("gn-lo-{}", std::process::id() % 100_000);
-    let ip = |args: &[&str]| {
-        let o = Command::new("ip")
-            .args(args)
-            .output()
-            .expect("ip (iproute2)");
-        assert!(
-            o.status.success(),
-            "ip {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
     ip(&["netns", "add", &ns]);
     struct Del(String);
     impl Drop for Del {
@@ -384,7 +339,7 @@ fn by_default_a_router_listens_on_loopback_only() {
     ip(&["-n", &ns, "addr", "add", "10.78.0.1/24", "dev", "gn-v0"]);
     ip(&["-n", &ns, "link", "set", "gn-v0", "up"]);
     ip(&["-n", &ns, "link", "set", "gn-v1", "up"]);
-    let mut child = Node(Some(
+    let mut child = Proc(
         Command::new("ip")
             .args([
                 "netns",
@@ -397,7 +352,7 @@ fn by_default_a_router_listens_on_loopback_only() {
             .stderr(Stdio::piped())
             .spawn()
             .expect("router"),
-    ));
+    );
     let line = first_line(&mut child);
     assert!(
         line.contains("listening on tcp/127.0.0.1:7447") && !line.contains("10.78.0.1"),

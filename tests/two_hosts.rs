@@ -3,10 +3,12 @@
 //! the engine run on host A, the recorder and the live analyzer on host B, over TCP
 //! between their addresses. A second test restarts the router mid-run.
 
+use crate::procs::ip;
 use crate::util::repo;
 use gran_node::protocol::keys::RunKey;
 use gran_node::protocol::stream::Audit;
 use gran_node::{protocol, record};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -14,18 +16,6 @@ use std::time::{Duration, Instant};
 struct Hosts {
     a: String,
     b: String,
-}
-
-fn ip(args: &[&str]) {
-    let out = Command::new("ip")
-        .args(args)
-        .output()
-        .expect("ip (iproute2) on PATH");
-    assert!(
-        out.status.success(),
-        "ip {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 impl Hosts {
@@ -64,6 +54,26 @@ impl Hosts {
     }
 }
 
+impl Hosts {
+    /// The recorder (into `file`) and the live analyzer (into `analysis`) on host B,
+    /// clients of the router at `ep`, each stopping after one run.
+    fn listeners(&self, ep: &str, file: &Path, analysis: &Path) -> (Child, Child) {
+        let (file, analysis) = (
+            file.to_str().expect("utf-8"),
+            analysis.to_str().expect("utf-8"),
+        );
+        let rec = self.spawn(
+            &self.b,
+            &["record", "--connect", ep, "-o", file, "--runs", "1"],
+        );
+        let an = self.spawn(
+            &self.b,
+            &["analyze", "--connect", ep, "--runs", "1", "--out", analysis],
+        );
+        (rec, an)
+    }
+}
+
 impl Drop for Hosts {
     fn drop(&mut self) {
         for ns in [&self.a, &self.b] {
@@ -92,31 +102,8 @@ fn engine_on_one_host_recorder_and_analyzer_on_another_lose_nothing() {
     std::thread::sleep(Duration::from_millis(700));
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("two-hosts.mcap");
-    let rec = hosts.spawn(
-        &hosts.b,
-        &[
-            "record",
-            "--connect",
-            ep,
-            "-o",
-            file.to_str().expect("utf-8"),
-            "--runs",
-            "1",
-        ],
-    );
     let analysis = dir.path().join("analysis");
-    let an = hosts.spawn(
-        &hosts.b,
-        &[
-            "analyze",
-            "--connect",
-            ep,
-            "--runs",
-            "1",
-            "--out",
-            analysis.to_str().expect("utf-8"),
-        ],
-    );
+    let (rec, an) = hosts.listeners(ep, &file, &analysis);
     let md = hosts.spawn(
         &hosts.a,
         &[
@@ -185,26 +172,7 @@ fn a_router_restarted_mid_run_is_rejoined_and_any_loss_is_reported() {
     let scene = crate::procs::scene_file(dir.path(), "restart", 200.0, 1.0);
     let file = dir.path().join("restart.mcap");
     let analysis = dir.path().join("analysis");
-    let (file_s, analysis_s) = (
-        file.to_str().expect("utf-8"),
-        analysis.to_str().expect("utf-8"),
-    );
-    let rec = hosts.spawn(
-        &hosts.b,
-        &["record", "--connect", ep, "-o", file_s, "--runs", "1"],
-    );
-    let an = hosts.spawn(
-        &hosts.b,
-        &[
-            "analyze",
-            "--connect",
-            ep,
-            "--runs",
-            "1",
-            "--out",
-            analysis_s,
-        ],
-    );
+    let (rec, an) = hosts.listeners(ep, &file, &analysis);
     // A 1 MiB queue: the engine stalls soon after publishing pauses.
     let md = hosts.spawn(
         &hosts.a,
