@@ -72,6 +72,21 @@ impl Hosts {
         );
         (rec, an)
     }
+
+    /// `md --scene SCENE --wait-for record,analyze EXTRA...` on host A.
+    fn engine(&self, ep: &str, scene: &str, extra: &[&str]) -> Child {
+        let mut args = vec![
+            "md",
+            "--connect",
+            ep,
+            "--scene",
+            scene,
+            "--wait-for",
+            "record,analyze",
+        ];
+        args.extend_from_slice(extra);
+        self.spawn(&self.a, &args)
+    }
 }
 
 impl Drop for Hosts {
@@ -104,18 +119,7 @@ fn engine_on_one_host_recorder_and_analyzer_on_another_lose_nothing() {
     let file = dir.path().join("two-hosts.mcap");
     let analysis = dir.path().join("analysis");
     let (rec, an) = hosts.listeners(ep, &file, &analysis);
-    let md = hosts.spawn(
-        &hosts.a,
-        &[
-            "md",
-            "--connect",
-            ep,
-            "--scene",
-            "nodes/demo.toml",
-            "--wait-for",
-            "record,analyze",
-        ],
-    );
+    let md = hosts.engine(ep, "nodes/demo.toml", &[]);
     let md_out = wait(md, Duration::from_secs(60));
     let rec_out = wait(rec, Duration::from_secs(30));
     let an_out = wait(an, Duration::from_secs(30));
@@ -174,20 +178,7 @@ fn a_router_restarted_mid_run_is_rejoined_and_any_loss_is_reported() {
     let analysis = dir.path().join("analysis");
     let (rec, an) = hosts.listeners(ep, &file, &analysis);
     // A 1 MiB queue: the engine stalls soon after publishing pauses.
-    let md = hosts.spawn(
-        &hosts.a,
-        &[
-            "md",
-            "--connect",
-            ep,
-            "--scene",
-            scene.to_str().expect("utf-8"),
-            "--wait-for",
-            "record,analyze",
-            "--queue-mib",
-            "1",
-        ],
-    );
+    let md = hosts.engine(ep, scene.to_str().expect("utf-8"), &["--queue-mib", "1"]);
     // Kill the router once the run is flowing: the recording (flushed every second)
     // holds more than 1 MB, i.e. a few snapshots of 16000 disks.
     let end = Instant::now() + Duration::from_secs(30);
