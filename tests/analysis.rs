@@ -140,8 +140,8 @@ fn reduced_snapshots_give_the_same_fields_as_full_ones() {
     let (full, reduced) = (small_hcs_run(1), small_hcs_run(5));
     let (a, b) = (analyze(&full), analyze(&reduced));
     let (ra, rb) = (
-        a.runs.values().next().expect("run"),
-        b.runs.values().next().expect("run"),
+        a.runs().next().expect("run").1,
+        b.runs().next().expect("run").1,
     );
     rb.audit.verdict().expect("the reduced run is complete");
     // Every snapshot has its row, with bit-identical fields (both paths sum per cell).

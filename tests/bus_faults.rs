@@ -153,7 +153,7 @@ fn a_slow_subscriber_slows_the_publisher_instead_of_losing_data() {
                 a.lock().expect("audit").add(&h, &b, &bytes);
                 if h.kind == protocol::Kind::RunEnd {
                     e.store(h.wall_ns, Ordering::SeqCst);
-                    acknowledge(&ack, &key, "slow");
+                    acknowledge(&ack, &key, "slow", h.producer);
                 }
             }
             c.lock().expect("times").push((now_ns(), bytes.len()));
@@ -233,7 +233,7 @@ fn a_subscriber_stalled_for_seven_seconds_loses_nothing() {
             if let Ok((h, b)) = protocol::decode(&bytes) {
                 a.lock().expect("audit").add(&h, &b, &bytes);
                 if h.kind == protocol::Kind::RunEnd {
-                    acknowledge(&ack, &key, "stall");
+                    acknowledge(&ack, &key, "stall", h.producer);
                 }
             }
         })
@@ -286,9 +286,10 @@ fn now_ns() -> u64 {
 
 /// What a waited-for node does at a run's end: acknowledge it (from another thread, so
 /// the subscriber callback never waits on a put).
-fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
-    let (s, k, r) = (session.clone(), key.to_string(), role.to_string());
-    std::thread::spawn(move || gran_node::node::acknowledge(&s, &k, &r));
+fn acknowledge(session: &zenoh::Session, key: &str, role: &str, producer: u64) {
+    let (rk, _) = RunKey::parse_data(key).expect("a data key");
+    let (s, r) = (session.clone(), role.to_string());
+    std::thread::spawn(move || gran_node::node::listen::acknowledge(&s, &rk, &r, producer));
 }
 
 /// A listener hears other sessions only. The recorder subscribes to `gran/**` and
@@ -301,14 +302,15 @@ fn a_listener_never_hears_its_own_acknowledgements() {
     use zenoh::Wait;
     let (_router, ep) = router();
     let (me, other) = (client(&ep), client(&ep));
-    let listener = gran_node::node::listen(&me, "gran/**", "record").expect("listen");
+    let listener = gran_node::node::listen::listen(&me, "gran/**", "record").expect("listen");
     std::thread::sleep(Duration::from_millis(300));
     let acker = me.clone();
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for run in 0..40 {
             let key = format!("gran/data/self-test/md/{run}/run_end");
-            gran_node::node::acknowledge(&acker, &key, "record");
+            let (rk, _) = RunKey::parse_data(&key).expect("a data key");
+            gran_node::node::listen::acknowledge(&acker, &rk, "record", 7);
         }
         let _ = tx.send(());
     });

@@ -11,7 +11,7 @@
 use glam::DVec2;
 
 /// Cells per side of the analysis grid (the paper's 30 x 30).
-pub const GRID: usize = 30;
+pub const GRID: usize = crate::protocol::blob::CELL_GRID;
 
 /// Observables of one snapshot (real units; velocities may come scaled, see `scale`).
 #[derive(Debug, Clone, Copy, PartialEq)]

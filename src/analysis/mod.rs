@@ -4,7 +4,8 @@
 //! interval), per-run accumulation ([`run`]), grouping by scene and engine
 //! ([`Analyzer`]), run-averaged tables ([`table`]) and the derived numbers ([`derived`],
 //! [`summary`]). Must not touch: transport or files; it sees decoded messages only, so
-//! that the live path and the recording path run the same code.
+//! that the live path and the recording path run the same code. Which messages count,
+//! and which copy of a run stands for it, is the [`crate::protocol::ledger`]'s.
 
 pub mod collisions;
 pub mod derived;
@@ -14,54 +15,41 @@ pub mod summary;
 pub mod table;
 
 use crate::protocol::keys::RunKey;
-use crate::protocol::{self, Kind};
+use crate::protocol::ledger::{Admission, Ledger};
 use std::collections::BTreeMap;
 
 /// Every run seen, grouped by scene and engine.
 #[derive(Debug, Default)]
 pub struct Analyzer {
-    /// Per run.
-    pub runs: BTreeMap<RunKey, run::RunAnalysis>,
-    /// Messages on data keys that did not decode.
-    pub rejected: u64,
+    /// Every copy of every run, and what was rejected.
+    pub ledger: Ledger<run::RunAnalysis>,
 }
 
 impl Analyzer {
     /// Takes one message received on `key` (analysis keys are never ingested as data).
-    pub fn add(&mut self, key: &str, bytes: &[u8]) {
-        if RunKey::parse_data(key).is_none() {
-            return;
-        }
-        match protocol::decode(bytes) {
-            Ok((h, b)) => self.add_decoded(key, &h, &b, bytes),
-            Err(_) => self.rejected += 1,
-        }
+    pub fn add(&mut self, key: &str, bytes: &[u8]) -> Admission {
+        self.ledger.admit(key, bytes)
     }
 
-    /// Takes one message already decoded (`bytes` is its encoded form, for the audit).
-    pub fn add_decoded(
-        &mut self,
-        key: &str,
-        h: &protocol::Header,
-        b: &protocol::Body,
-        bytes: &[u8],
-    ) {
-        let Some((rk, _)) = RunKey::parse_data(key) else {
-            return;
-        };
-        if h.kind != Kind::Status {
-            self.runs.entry(rk).or_default().add(h, b, bytes);
-        }
+    /// Each run key with the copy that stands for it (run keys whose run start was never
+    /// seen are left out: they enter no summary).
+    pub fn runs(&self) -> impl Iterator<Item = (&RunKey, &run::RunAnalysis)> {
+        self.ledger.chosen_all().map(|(rk, c)| (rk, &c.tally))
     }
 
     /// The (scene, engine) groups and their runs.
     pub fn groups(&self) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
-        let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
-        for (rk, r) in &self.runs {
-            g.entry((rk.scene.to_string(), rk.engine.to_string()))
-                .or_default()
-                .push(r);
-        }
-        g
+        groups(&self.ledger)
     }
+}
+
+/// The (scene, engine) groups of a ledger and the copies that stand for their runs.
+pub fn groups(ledger: &Ledger<run::RunAnalysis>) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
+    let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
+    for (rk, c) in ledger.chosen_all() {
+        g.entry((rk.scene.to_string(), rk.engine.to_string()))
+            .or_default()
+            .push(&c.tally);
+    }
+    g
 }

@@ -5,14 +5,22 @@
 //! (window w covers [w dtau, (w+1) dtau)); their real duration comes from the bounding
 //! snapshots' times. Snapshot parts are joined before they are measured; a reduced
 //! snapshot (per-cell sums) gives the same row as the full one. Completeness is the
-//! wire audit's verdict.
+//! wire audit's verdict. What arrives here was admitted by the
+//! [`crate::protocol::ledger`] (checked, against the run start where there is one, and
+//! never a duplicate); snapshots that came before the run start are checked against it
+//! when it comes. At most [`OPEN_PARTS`] snapshots are being joined at once.
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::{SnapshotStats, snapshot_stats};
+use crate::protocol::ledger::{Bounds, Tally};
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Header, RunStart, blob};
 use glam::DVec2;
 use std::collections::BTreeMap;
+
+/// Most snapshots whose parts are joined at once (an engine sends the parts of one
+/// snapshot together); an older unfinished one is dropped and shows as lacking.
+pub const OPEN_PARTS: usize = 2;
 
 /// One snapshot's row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,9 +75,10 @@ impl RunAnalysis {
         self.start.as_ref().map_or(1.0, |s| s.snapshot_every)
     }
 
+    /// Snapshots per collision window (at least 1: run starts are checked for it).
     fn per_window(&self) -> i64 {
         self.start.as_ref().map_or(5, |s| {
-            (s.collision_window / s.snapshot_every).round() as i64
+            ((s.collision_window / s.snapshot_every).round() as i64).max(1)
         })
     }
 
@@ -86,15 +95,15 @@ impl RunAnalysis {
             .and_then(|m| m["warmup_tau"].as_f64())
             .unwrap_or(0.0);
         let first = -(warm / every).round() as i64;
-        let Some(&last) = self.rows.keys().next_back() else {
-            return vec![];
-        };
+        // Gaps between the rows that arrived: as many steps as rows, never a walk over
+        // an index range read off the wire.
         let mut ranges: Vec<(i64, i64)> = Vec::new();
-        for k in (first..=last).filter(|k| !self.rows.contains_key(k)) {
-            match ranges.last_mut() {
-                Some(r) if r.1 + 1 == k => r.1 = k,
-                _ => ranges.push((k, k)),
+        let mut next = first;
+        for &k in self.rows.keys().filter(|&&k| k >= first) {
+            if k > next {
+                ranges.push((next, k - 1));
             }
+            next = k.saturating_add(1);
         }
         ranges
             .into_iter()
@@ -102,15 +111,29 @@ impl RunAnalysis {
             .collect()
     }
 
-    /// Takes one decoded message of this run.
+    /// Takes one decoded message of this run: audited, then (if it is not a duplicate)
+    /// measured. The ledger does the same in two steps; this is for a single stream.
     pub fn add(&mut self, h: &Header, b: &Body, raw: &[u8]) {
-        self.audit.add(h, b, raw);
+        if self.audit.add(h, b, raw) {
+            self.take_message(h, b);
+        }
+    }
+
+    /// Measures one audited message.
+    fn take_message(&mut self, h: &Header, b: &Body) {
         self.last_sent_ns = self.last_sent_ns.max(h.wall_ns);
         match b {
             Body::RunStart(s) => {
                 self.start = Some(s.clone());
+                let bounds = Bounds::of(s);
                 for (h, snap) in std::mem::take(&mut self.pending) {
-                    self.snapshot(&h, &snap);
+                    // Checked now that the start it must agree with is known.
+                    let snap = Body::Snapshot(snap);
+                    if bounds.check(&snap).is_ok() {
+                        if let Body::Snapshot(snap) = snap {
+                            self.snapshot(&h, &snap);
+                        }
+                    }
                 }
             }
             Body::Snapshot(s) if self.start.is_none() => self.pending.push((*h, s.clone())),
@@ -130,6 +153,9 @@ impl RunAnalysis {
 
     fn snapshot(&mut self, h: &Header, s: &crate::protocol::Snapshot) {
         let (pos, vel) = blob::decode_snapshot(&s.data);
+        if !self.parts.contains_key(&s.index) && self.parts.len() >= OPEN_PARTS {
+            self.parts.pop_first();
+        }
         let part = self.parts.entry(s.index).or_default();
         part.0.extend(pos);
         part.1.extend(vel);
@@ -160,6 +186,12 @@ impl RunAnalysis {
                 stats,
             },
         );
+    }
+
+    /// Bytes of snapshot data held: parts being joined, snapshots before the start.
+    pub fn held_bytes(&self) -> usize {
+        let parts: usize = self.parts.values().map(|(p, _)| p.len() * 32).sum();
+        parts + self.pending.iter().map(|(_, s)| s.data.len()).sum::<usize>()
     }
 
     /// The windows whose bounding snapshots both arrived.
@@ -196,5 +228,23 @@ impl RunAnalysis {
             .map(|(_, r)| f(&r.stats))
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}
+
+impl Tally for RunAnalysis {
+    fn audit(&self) -> &Audit {
+        &self.audit
+    }
+    fn audit_mut(&mut self) -> &mut Audit {
+        &mut self.audit
+    }
+    fn take(&mut self, h: &Header, b: &Body) {
+        self.take_message(h, b);
+    }
+    fn held(&self) -> usize {
+        self.held_bytes()
+    }
+    fn set_lost(&mut self) {
+        self.lost = true;
     }
 }

@@ -148,7 +148,7 @@ impl Checker<'_> {
         let d = DsmcKnobs::default();
         let particles = raw
             .particles
-            .map(|n| self.int_value("dsmc.particles", n, 2, i64::from(u32::MAX / 2)))
+            .map(|n| self.int_value("dsmc.particles", n, 2, MAX_PARTICLES as i64))
             .transpose()?
             .map_or(sc.particles, |n| n as usize);
         let model = match raw.model.as_deref() {

@@ -1,15 +1,24 @@
-//! `gran-node analyze`: the paper's observables from recordings (live input follows).
+//! `gran-node analyze`: the paper's observables from recordings or live from the bus.
 //!
-//! Owns: the analysis process: reading inputs into an [`Analyzer`], writing per scene
-//! and engine `timeseries.csv` (per snapshot, averaged over runs, with standard
-//! errors), `collisional.csv` (per window) and `summary.json`.
+//! Owns: the analysis process: reading inputs into an [`Analyzer`] (live through the
+//! listening driver of [`super::listen`]), writing per scene and engine
+//! `timeseries.csv` (per snapshot, averaged over runs, with standard errors),
+//! `collisional.csv` (per window) and `summary.json`, and the verdict on every copy of
+//! every run (`verdicts.json`, and on stderr).
 
-use crate::analysis::Analyzer;
+use super::listen::{Handler, Options, drive};
+use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
+use crate::analysis::{Analyzer, groups};
+use crate::protocol::keys::{self, RunKey};
+use crate::protocol::ledger::Ledger;
+use crate::protocol::{Body, Header, Kind};
 use crate::record;
 use std::io::BufReader;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
 
 /// Arguments of `gran-node analyze`.
 #[derive(Debug, clap::Args)]
@@ -46,162 +55,111 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         recordings(&a.input)?
     };
-    super::outputs::write_all(&an, &a.out, true)?;
+    super::outputs::write_all(&an.ledger, &a.out, true)?;
+    let clean = verdict(&an);
     match damage {
         Some(d) => Err(anyhow::anyhow!(d)),
-        None if a.input.is_empty() => Ok(live_verdict(&an)),
-        None => Ok(ExitCode::SUCCESS),
+        // A live analysis fails on anything less than every run whole; a recording is
+        // what it is (its damage is an error above, its verdicts are on stderr).
+        None if clean || !a.input.is_empty() => Ok(ExitCode::SUCCESS),
+        None => Ok(ExitCode::FAILURE),
     }
 }
 
-/// After a live analysis: every run that did not arrive whole, on stderr, and failure
-/// if there is one (its numbers were computed from what arrived; its summary says so).
-fn live_verdict(an: &Analyzer) -> ExitCode {
-    let mut ok = true;
-    for (rk, r) in &an.runs {
-        if let Err(e) = r.audit.verdict() {
-            ok = false;
-            eprintln!(
-                "gran-node analyze: run {}/{}/{}: {e}; analysed as received (summary.json: \
-                 complete = false)",
-                rk.scene, rk.engine, rk.run
-            );
-        }
+/// After an analysis: every run that did not arrive whole, every other copy of a run,
+/// and what was rejected, on stderr; false if any run is incomplete, lost or without a
+/// run start, or anything was rejected (the numbers of what did arrive were computed;
+/// `summary.json` says `complete = false` for an incomplete run).
+fn verdict(an: &Analyzer) -> bool {
+    for line in an.ledger.lines() {
+        eprintln!("gran-node analyze: {line}");
     }
-    if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
+    an.ledger.all_clean()
+}
+
+/// The live analyzer's side of the listening driver.
+struct Live<'a> {
+    a: &'a AnalyzeArgs,
+    session: zenoh::Session,
+    shown: Instant,
+    written: Instant,
+    /// A snapshot arrived since the last status lines, a second or more ago.
+    pending_status: bool,
+}
+
+impl Live<'_> {
+    fn write(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
+        super::outputs::write_all(ledger, &self.a.out, false)?;
+        self.written = Instant::now();
+        Ok(())
+    }
+}
+
+impl Handler for Live<'_> {
+    type Tally = RunAnalysis;
+
+    fn fresh(&mut self, _: &RunKey, h: &Header, _: &Body) -> anyhow::Result<()> {
+        if h.kind == Kind::Snapshot && self.shown.elapsed() >= Duration::from_secs(1) {
+            self.shown = Instant::now();
+            self.pending_status = true;
+        }
+        Ok(())
+    }
+
+    fn ended(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
+        publish_summaries(&self.session, ledger);
+        self.write(ledger)
+    }
+
+    fn lost(&mut self, ledger: &Ledger<RunAnalysis>, rk: &RunKey) -> anyhow::Result<()> {
+        let tau = ledger
+            .chosen(rk)
+            .and_then(|c| c.tally.rows.values().next_back())
+            .map_or(f64::NAN, |x| x.tau);
+        eprintln!(
+            "gran-node analyze: run {}/{}/{}: its engine is gone (liveliness token ended) \
+             and no run end followed: incomplete at tau {tau:.2}; its summary says so",
+            rk.scene, rk.engine, rk.run,
+        );
+        self.write(ledger)
+    }
+
+    fn tick(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
+        if std::mem::take(&mut self.pending_status) {
+            status_lines(ledger);
+        }
+        if self
+            .a
+            .every
+            .is_some_and(|e| self.written.elapsed().as_secs_f64() >= e)
+        {
+            self.write(ledger)?;
+        }
+        Ok(())
     }
 }
 
 /// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
 fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
-    use std::time::{Duration, Instant};
-    use zenoh::Wait;
     let stop = super::signal::Stop::install();
     let session = a.transport.open(crate::transport::Mode::Client)?;
-    let listener = super::listen(&session, &a.key, crate::protocol::keys::ANALYZER_ROLE)?;
-    let sub = &listener.sub;
-    let mut an = Analyzer::default();
-    let (mut ended, mut last, mut shown) = (0u32, None::<Instant>, Instant::now());
-    let mut written = Instant::now();
-    let mut engines = super::engines::EngineWatch::new(&session)?;
-    let mut asked = std::collections::BTreeSet::new();
-    let mut received = std::collections::BTreeMap::new();
-    while !stop.requested() {
-        if let Some(s) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
-            let key = s.key_expr().as_str().to_string();
-            let bytes = s.payload().to_bytes();
-            an.add(&key, &bytes);
-            fetch_missed_start(&session, &mut an, &key, &mut asked);
-            if let Some((rk, _)) = crate::protocol::keys::RunKey::parse_data(&key) {
-                received.insert(rk, Instant::now());
-            }
-            last = Some(Instant::now());
-            let lost_before = crate::protocol::keys::RunKey::parse_data(&key)
-                .and_then(|(rk, _)| an.runs.get(&rk))
-                .is_some_and(|r| r.lost);
-            if key.ends_with("/run_end") {
-                // A run declared lost whose end arrives after all was counted once.
-                if !lost_before {
-                    ended += 1;
-                }
-                super::acknowledge(&session, &key, crate::protocol::keys::ANALYZER_ROLE);
-                publish_summaries(&session, &an);
-                super::outputs::write_all(&an, &a.out, false)?;
-                written = Instant::now();
-            } else if key.ends_with("/snapshot") && shown.elapsed() >= Duration::from_secs(1) {
-                status_lines(&an);
-                shown = Instant::now();
-            }
-        }
-        let quiet = |rk: &crate::protocol::keys::RunKey| {
-            received
-                .get(rk)
-                .is_none_or(|t: &Instant| t.elapsed() >= super::engines::GRACE)
-        };
-        let lost = engines.lost(
-            |rk| an.runs.get(rk).is_some_and(|r| r.audit.end.is_some()),
-            quiet,
-        );
-        for rk in &lost {
-            ended += 1;
-            let r = an.runs.entry(rk.clone()).or_default();
-            r.lost = true;
-            eprintln!(
-                "gran-node analyze: run {}/{}/{}: its engine is gone (liveliness token ended) \
-                 and no run end followed: incomplete at tau {:.2}; its summary says so",
-                rk.scene,
-                rk.engine,
-                rk.run,
-                r.rows.values().next_back().map_or(f64::NAN, |x| x.tau)
-            );
-        }
-        if !lost.is_empty() {
-            super::outputs::write_all(&an, &a.out, false)?;
-            written = Instant::now();
-        }
-        if a.every
-            .is_some_and(|e| written.elapsed().as_secs_f64() >= e)
-        {
-            super::outputs::write_all(&an, &a.out, false)?;
-            written = Instant::now();
-        }
-        if super::listening_done(a.runs, a.idle, ended, last) {
-            break;
-        }
-    }
+    let o = Options {
+        key: &a.key,
+        role: keys::ANALYZER_ROLE,
+        runs: a.runs,
+        idle: a.idle,
+        fetch_starts: true,
+    };
+    let mut live = Live {
+        a,
+        session: session.clone(),
+        shown: Instant::now(),
+        written: Instant::now(),
+        pending_status: false,
+    };
+    let ledger = drive(&session, &o, &mut live, &stop)?;
     session.close().wait().ok();
-    Ok(an)
-}
-
-/// A run seen without its run start (this analyzer joined late or restarted): asks the
-/// engine's queryable `gran/meta/...` for it, once per run. What was missed before
-/// stays missing, and the summary lists it.
-fn fetch_missed_start(
-    session: &zenoh::Session,
-    an: &mut Analyzer,
-    key: &str,
-    asked: &mut std::collections::BTreeSet<crate::protocol::keys::RunKey>,
-) {
-    use zenoh::Wait;
-    let Some((rk, _)) = crate::protocol::keys::RunKey::parse_data(key) else {
-        return;
-    };
-    if an.runs.get(&rk).is_none_or(|r| r.start.is_some()) || !asked.insert(rk.clone()) {
-        return;
-    }
-    let meta = rk.meta();
-    let replies = match session
-        .get(&meta)
-        .timeout(std::time::Duration::from_secs(2))
-        .wait()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("gran-node analyze: asking {meta} for a missed run start: {e}");
-            return;
-        }
-    };
-    while let Ok(reply) = replies.recv() {
-        let Ok(sample) = reply.result() else { continue };
-        let bytes = sample.payload().to_bytes();
-        if let Ok((h, b)) = crate::protocol::decode(&bytes) {
-            if let Some(r) = an.runs.get_mut(&rk) {
-                r.add(&h, &b, &bytes);
-                eprintln!(
-                    "gran-node analyze: run {}/{}/{}: joined after its start; metadata from {meta}",
-                    rk.scene, rk.engine, rk.run
-                );
-            }
-            return;
-        }
-    }
-    eprintln!(
-        "gran-node analyze: run {}/{}/{}: no run start, and {meta} did not answer",
-        rk.scene, rk.engine, rk.run
-    );
+    Ok(Analyzer { ledger })
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
@@ -214,11 +172,12 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
 /// One line per running run on stderr: tau, T over Haff's law, a2, and how far behind the
 /// engine the analysis is (now minus the sender's clock on the run's newest message;
 /// across machines this includes their clock offset).
-fn status_lines(an: &Analyzer) {
+fn status_lines(ledger: &Ledger<RunAnalysis>) {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
-    for (rk, r) in &an.runs {
+    for (rk, c) in ledger.chosen_all() {
+        let r = &c.tally;
         let (Some(start), Some(row)) = (&r.start, r.rows.values().next_back()) else {
             continue;
         };
@@ -240,10 +199,9 @@ fn status_lines(an: &Analyzer) {
 }
 
 /// Publishes each group's current summary on `gran/analysis/<scene>/<engine>/summary`.
-fn publish_summaries(session: &zenoh::Session, an: &Analyzer) {
-    use crate::protocol::keys::{self, Id};
-    use zenoh::Wait;
-    for ((scene, engine), runs) in an.groups() {
+fn publish_summaries(session: &zenoh::Session, ledger: &Ledger<RunAnalysis>) {
+    use crate::protocol::keys::Id;
+    for ((scene, engine), runs) in groups(ledger) {
         let (Ok(s), Ok(e), Ok(w)) = (
             Id::new("scene", &scene),
             Id::new("engine", &engine),
@@ -252,7 +210,10 @@ fn publish_summaries(session: &zenoh::Session, an: &Analyzer) {
             continue;
         };
         let json = summary(&scene, &engine, &runs).to_string();
-        if let Err(err) = session.put(keys::analysis(&s, &e, &w), json).wait() {
+        let put = session
+            .put(keys::analysis(&s, &e, &w), json)
+            .congestion_control(zenoh::qos::CongestionControl::Block);
+        if let Err(err) = put.wait() {
             eprintln!("gran-node analyze: publishing the summary of {scene}/{engine}: {err}");
         }
     }
@@ -269,7 +230,9 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
         for m in record::read(BufReader::new(f)) {
             match m {
                 Ok(m) => {
-                    an.add(&m.key, &m.data);
+                    if let Some(line) = an.add(&m.key, &m.data).line {
+                        eprintln!("gran-node analyze: {}: {line}", path.display());
+                    }
                     n += 1;
                 }
                 Err(e) => {
@@ -284,7 +247,7 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
         }
     }
     if damage.is_none() {
-        if let Some((rk, r)) = an.runs.iter().find(|(_, r)| r.audit.corrupted()) {
+        if let Some((rk, r)) = an.runs().find(|(_, r)| r.audit.corrupted()) {
             damage = Some(format!(
                 "{}: run {}/{}/{} is damaged: {}; it was analysed as received",
                 inputs

@@ -238,7 +238,8 @@ fn append_csv(path: &PathBuf, rows: &[BenchRow]) -> std::io::Result<()> {
 
 /// Times reading and analysing a recording.
 fn bench_analyze(path: &std::path::Path) -> anyhow::Result<ExitCode> {
-    use crate::protocol::{self, Body};
+    use crate::protocol::Body;
+    use crate::protocol::ledger::Outcome;
     let cpu = ProcessTime::now();
     let wall = Instant::now();
     let f = super::open_recording(path)?;
@@ -247,15 +248,18 @@ fn bench_analyze(path: &std::path::Path) -> anyhow::Result<ExitCode> {
     for m in crate::record::read(std::io::BufReader::new(f)) {
         let m = m.with_context(|| path.display().to_string())?;
         bytes += m.data.len() as u64;
-        let Ok((h, b)) = protocol::decode(&m.data) else {
-            continue;
-        };
-        match &b {
-            Body::CollisionBatch(c) => records += c.count() as u64,
-            Body::Snapshot(s) => rows += s.count() as u64,
+        let adm = an.add(&m.key, &m.data);
+        match &adm.outcome {
+            Outcome::Fresh {
+                body: Body::CollisionBatch(c),
+                ..
+            } => records += c.count() as u64,
+            Outcome::Fresh {
+                body: Body::Snapshot(s),
+                ..
+            } => rows += s.count() as u64,
             _ => {}
         }
-        an.add_decoded(&m.key, &h, &b, &m.data);
     }
     let groups = an.groups();
     for ((scene, engine), runs) in &groups {

@@ -11,6 +11,7 @@ pub mod dsmc;
 pub mod engine_args;
 mod engines;
 pub mod files;
+pub mod listen;
 pub mod md;
 mod outputs;
 mod progress;
@@ -77,70 +78,4 @@ pub fn open_recording(path: &Path) -> anyhow::Result<std::fs::File> {
     let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     crate::record::check_magic(&f).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
     std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))
-}
-
-/// A node's lossless subscription: a FIFO of at most 32 messages (each at most 8 MiB), so
-/// a slow node back-pressures the publishers instead of growing; plus the node's
-/// liveliness token `gran/alive/<role>/<role>-<pid>` (kept alive with the returned value).
-/// It hears other sessions only: never its own acknowledgements.
-pub struct Listener {
-    /// The subscription.
-    pub sub: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
-    _token: Option<zenoh::liveliness::LivelinessToken>,
-}
-
-/// Subscribes `role` to `key` and announces it.
-pub fn listen(session: &zenoh::Session, key: &str, role: &str) -> anyhow::Result<Listener> {
-    use crate::protocol::keys::{self, Id};
-    use zenoh::Wait;
-    let sub = session
-        .declare_subscriber(key)
-        .allowed_origin(zenoh::sample::Locality::Remote)
-        .with(zenoh::handlers::FifoChannel::new(32))
-        .wait()
-        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))?;
-    let me = Id::new("id", &format!("{role}-{}", std::process::id()))?;
-    let token = session
-        .liveliness()
-        .declare_token(keys::alive(&Id::new("role", role)?, &me))
-        .wait()
-        .ok();
-    Ok(Listener { sub, _token: token })
-}
-
-/// When a listening node (recorder, live analyzer) stops: after `runs` run ends, or
-/// `idle` seconds without a message once one has arrived (either may be unset).
-pub fn listening_done(
-    runs: Option<u32>,
-    idle: Option<f64>,
-    ended: u32,
-    last: Option<std::time::Instant>,
-) -> bool {
-    runs.is_some_and(|n| ended >= n)
-        || matches!((idle, last), (Some(i), Some(t)) if t.elapsed().as_secs_f64() >= i)
-}
-
-/// Acknowledges the end of the run whose `run_end` arrived on `key`, as node `role`.
-pub fn acknowledge(session: &zenoh::Session, key: &str, role: &str) {
-    use crate::protocol::keys::{Id, RunKey};
-    use zenoh::Wait;
-    let Some((rk, _)) = RunKey::parse_data(key) else {
-        return;
-    };
-    let (Ok(r), Ok(id)) = (
-        Id::new("role", role),
-        Id::new("id", &format!("{role}-{}", std::process::id())),
-    ) else {
-        return;
-    };
-    // Never to this node's own subscriber (a recorder hears `gran/**`: its full receive
-    // queue, drained only by the thread making this put, would deadlock it), and never
-    // dropped under congestion (the engine waits for it).
-    let put = session
-        .put(rk.ack(&r, &id), Vec::<u8>::new())
-        .allowed_destination(zenoh::sample::Locality::Remote)
-        .congestion_control(zenoh::qos::CongestionControl::Block);
-    if let Err(e) = put.wait() {
-        eprintln!("gran-node {role}: acknowledging {key}: {e}");
-    }
 }

@@ -6,7 +6,8 @@
 //! [`Table`] and the summary; and calling the figure renderer. Every write error names
 //! its file.
 
-use crate::analysis::Analyzer;
+use crate::analysis::groups;
+use crate::protocol::ledger::Ledger;
 use crate::analysis::collisions::{B_BINS, PHI_BINS};
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
@@ -15,12 +16,17 @@ use anyhow::Context;
 use std::io::Write;
 use std::path::Path;
 
-/// Writes every group's files under `out/<scene>/<engine>/`, and the overlay figures of
-/// all groups under `out/figures/`; `announce` prints a line per group.
-pub fn write_all(an: &Analyzer, out: &Path, announce: bool) -> anyhow::Result<()> {
+/// Writes every group's files under `out/<scene>/<engine>/`, the overlay figures of
+/// all groups under `out/figures/`, and the verdict on every copy of every run in
+/// `out/verdicts.json`; `announce` prints a line per group.
+pub fn write_all(ledger: &Ledger<RunAnalysis>, out: &Path, announce: bool) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let v = out.join("verdicts.json");
+    std::fs::write(&v, serde_json::to_string_pretty(&ledger.json())? + "\n")
+        .with_context(|| format!("writing {}", v.display()))?;
     let mut tables = Vec::new();
-    for ((scene, engine), runs) in an.groups() {
-        let dir = out.join(&scene).join(&engine);
+    for ((scene, engine), runs) in groups(ledger) {
+        let dir = under(out, &[&scene, &engine])?;
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let t = table(&scene, &engine, &runs);
         let s = summary(&scene, &engine, &runs);
@@ -45,6 +51,22 @@ pub fn write_all(an: &Analyzer, out: &Path, announce: bool) -> anyhow::Result<()
         crate::figures::draw(&out.join("figures"), &all)?;
     }
     Ok(())
+}
+
+/// `out/a/b/...`, refusing any part that is not a plain name (the parts come off the
+/// wire: a `..` or a `/` must never lead outside `out`).
+pub fn under(out: &Path, parts: &[&str]) -> anyhow::Result<std::path::PathBuf> {
+    let mut p = out.to_path_buf();
+    for part in parts {
+        let mut c = Path::new(part).components();
+        match (c.next(), c.next()) {
+            (Some(std::path::Component::Normal(n)), None) if n == std::ffi::OsStr::new(part) => {
+                p.push(part)
+            }
+            _ => anyhow::bail!("refusing to write under {}: {part:?} is not a plain name", out.display()),
+        }
+    }
+    Ok(p)
 }
 
 /// A buffered output file, its creation error naming the path.

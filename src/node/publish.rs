@@ -55,7 +55,10 @@ impl BusSink {
     pub fn close(mut self) -> anyhow::Result<()> {
         self.queue.close();
         if let Some(w) = self.worker.take() {
-            let _ = w.join();
+            if w.join().is_err() {
+                self.error
+                    .get_or_insert(anyhow::anyhow!("{}: the publishing thread panicked", self.name()));
+            }
         }
         if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
             self.error.get_or_insert(e);
@@ -191,11 +194,14 @@ pub fn stream(
         run: k,
     };
     let start = run_start(scene, engine, k);
+    let producer = producer_id();
+    // The run start exactly as the stream sends it (seq 0, tau 0; the wall-clock field,
+    // which checksums leave out, is 0): a late joiner's copy audits the same.
     let start_bytes = crate::protocol::encode(
         &crate::protocol::Header {
             kind: Kind::RunStart,
             run: k,
-            producer: 0,
+            producer,
             seq: 0,
             tau: 0.0,
             wall_ns: 0,
@@ -203,10 +209,13 @@ pub fn stream(
         &crate::protocol::Body::RunStart(start.clone()),
     )?;
     let meta_key = run.meta();
+    let name = format!("{} run {k}", scene.name);
     let meta = session
         .declare_queryable(&meta_key)
         .callback(move |q| {
-            let _ = q.reply(q.key_expr().clone(), start_bytes.clone()).wait();
+            if let Err(e) = q.reply(q.key_expr().clone(), start_bytes.clone()).wait() {
+                eprintln!("gran-node: {name}: answering a request for its run start: {e}");
+            }
         })
         .wait()
         .map_err(|e| anyhow::anyhow!("declaring {meta_key}: {e}"))?;
@@ -219,11 +228,10 @@ pub fn stream(
         .declare_token(&token_key)
         .wait()
         .map_err(|e| anyhow::anyhow!("declaring {token_key}: {e}"))?;
-    let producer = crate::config::splitmix64(u64::from(std::process::id()) ^ u64::from(k) << 32);
     let acked = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
     let acks = match &watch {
         None => Vec::new(),
-        Some(_) => ack_subscribers(session, &run, &acked)?,
+        Some(_) => ack_subscribers(session, &run, producer, &acked)?,
     };
     let queue = Arc::new(ByteQueue::new(queue_bytes));
     let failed = Arc::new(Mutex::new(None));
@@ -251,10 +259,23 @@ pub fn stream(
         .with_full_every(scene.full_every))
 }
 
-/// Subscribes to the acknowledgements of `run`'s end, noting each role that sent one.
+/// A random producer id per engine run (never 0, which marks "unknown"): the same run
+/// key published by two processes or hosts is two copies, told apart by it.
+fn producer_id() -> u64 {
+    loop {
+        let p: u64 = rand::random();
+        if p != 0 {
+            return p;
+        }
+    }
+}
+
+/// Subscribes to the acknowledgements of `run`'s end by `producer` (the payload names
+/// the producer whose run end was received), noting each role that sent one.
 fn ack_subscribers(
     session: &zenoh::Session,
     run: &RunKey,
+    producer: u64,
     acked: &Arc<Mutex<std::collections::BTreeSet<String>>>,
 ) -> anyhow::Result<Vec<zenoh::pubsub::Subscriber<()>>> {
     let mut subs = Vec::new();
@@ -263,6 +284,9 @@ fn ack_subscribers(
         let sub = session
             .declare_subscriber(&key)
             .callback(move |s| {
+                if s.payload().to_bytes().as_ref() != producer.to_le_bytes() {
+                    return; // Another copy's end (or a stray): not this run's.
+                }
                 if let Some(role) = RunKey::ack_role(s.key_expr().as_str()) {
                     if let Ok(mut set) = a.lock() {
                         set.insert(role.to_string());

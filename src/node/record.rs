@@ -3,12 +3,16 @@
 //! Owns: the recorder process. It subscribes (lossless FIFO: a slow disk slows the
 //! publishers rather than dropping data), writes every sample unchanged, flushes the
 //! open chunk every second (a killed recorder loses at most that second), and at the
-//! end reports per run whether every message arrived.
+//! end reports per run whether every message arrived. It listens through the driver of
+//! [`super::listen`]: the same admission, run identity and stop rules as the analyzer;
+//! every sample is written before it is judged, so nothing is lost.
 
+use super::listen::{Handler, Options, drive};
 use super::signal::Stop;
 use crate::protocol::keys::{self, RunKey};
+use crate::protocol::ledger::Ledger;
 use crate::protocol::stream::Audit;
-use crate::protocol::{self, Kind};
+use crate::protocol::{self, Body, Header};
 use crate::record::Recorder;
 use crate::transport::{Mode, TransportArgs};
 use anyhow::Context;
@@ -44,6 +48,81 @@ fn now_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
+/// The recorder's side of the listening driver: every sample into the file.
+struct Rec<'a> {
+    rec: Recorder<BufWriter<std::fs::File>>,
+    path: &'a std::path::Path,
+    scalars: crate::record::scalars::Scalars,
+    last_tau: BTreeMap<RunKey, f64>,
+    last_flush: Instant,
+}
+
+impl Rec<'_> {
+    fn named<T>(&self, r: Result<T, crate::record::RecordError>) -> anyhow::Result<T> {
+        r.with_context(|| format!("writing {}", self.path.display()))
+    }
+}
+
+impl Handler for Rec<'_> {
+    type Tally = Audit;
+
+    fn raw(&mut self, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
+        let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
+        let r = self.rec.write(key, bytes, now_ns(), publish);
+        self.named(r)
+    }
+
+    fn fresh(&mut self, rk: &RunKey, h: &Header, b: &Body) -> anyhow::Result<()> {
+        self.last_tau.insert(rk.clone(), h.tau);
+        match b {
+            Body::RunStart(st) => {
+                let meta = BTreeMap::from([
+                    ("scene".to_string(), st.meta_json.clone()),
+                    ("software".to_string(), st.software.clone()),
+                    ("producer".to_string(), format!("{:016x}", h.producer)),
+                ]);
+                let name = format!("run {}/{}/{}", rk.scene, rk.engine, rk.run);
+                let r = self.rec.metadata(&name, meta);
+                self.named(r)
+            }
+            Body::Snapshot(snap) => match self.scalars.add(rk, h, snap) {
+                Some(json) => {
+                    let topic = crate::record::scalars::topic(rk);
+                    let r = self.rec.write_json(&topic, &json, now_ns());
+                    self.named(r)
+                }
+                None => Ok(()),
+            },
+            _ => Ok(()),
+        }
+    }
+
+    fn lost(&mut self, ledger: &Ledger<Audit>, rk: &RunKey) -> anyhow::Result<()> {
+        let (snapshots, batches) = ledger
+            .chosen(rk)
+            .map_or((0, 0), |c| (c.tally.snapshots, c.tally.batches));
+        eprintln!(
+            "gran-node record: run {}/{}/{}: its engine is gone (liveliness token ended) \
+             and no run end followed: incomplete at tau {:.2}, {snapshots} snapshots and \
+             {batches} collision batches received",
+            rk.scene,
+            rk.engine,
+            rk.run,
+            self.last_tau.get(rk).copied().unwrap_or(f64::NAN),
+        );
+        Ok(())
+    }
+
+    fn tick(&mut self, _: &Ledger<Audit>) -> anyhow::Result<()> {
+        if self.last_flush.elapsed() >= Duration::from_secs(1) {
+            let r = self.rec.flush();
+            self.named(r)?;
+            self.last_flush = Instant::now();
+        }
+        Ok(())
+    }
+}
+
 /// Runs the recorder.
 pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
@@ -53,110 +132,38 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let file = std::fs::File::create(&a.output)
         .with_context(|| format!("cannot create {}", a.output.display()))?;
     let meta = BTreeMap::from([("key".to_string(), a.key.clone())]);
-    let mut rec = Recorder::new(BufWriter::new(file), &meta)
+    let rec = Recorder::new(BufWriter::new(file), &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
-    let listener = super::listen(&session, &a.key, "record")?;
-    let sub = &listener.sub;
     eprintln!(
         "gran-node record: recording {} into {}",
         a.key,
         a.output.display()
     );
-    let mut audits: BTreeMap<RunKey, Audit> = BTreeMap::new();
-    let (mut ended, mut last_msg, mut last_flush) = (0u32, None::<Instant>, Instant::now());
-    let mut rejected = 0u64;
-    let mut scalars = crate::record::scalars::Scalars::default();
-    let mut engines = super::engines::EngineWatch::new(&session)?;
-    let mut last_tau: BTreeMap<RunKey, (f64, Instant)> = BTreeMap::new();
-    let mut lost = std::collections::BTreeSet::new();
-    while !stop.requested() {
-        if let Some(sample) = sub.recv_timeout(Duration::from_millis(100)).ok().flatten() {
-            let key = sample.key_expr().as_str().to_string();
-            let bytes = sample.payload().to_bytes().into_owned();
-            let publish = protocol::decode_header(&bytes).map_or(0, |h| h.wall_ns);
-            rec.write(&key, &bytes, now_ns(), publish)
-                .with_context(|| format!("writing {}", a.output.display()))?;
-            last_msg = Some(Instant::now());
-            if let Some((rk, _)) = RunKey::parse_data(&key) {
-                match protocol::decode(&bytes) {
-                    Ok((h, b)) => {
-                        if let protocol::Body::RunStart(st) = &b {
-                            let meta = BTreeMap::from([
-                                ("scene".to_string(), st.meta_json.clone()),
-                                ("software".to_string(), st.software.clone()),
-                            ]);
-                            rec.metadata(
-                                &format!("run {}/{}/{}", rk.scene, rk.engine, rk.run),
-                                meta,
-                            )
-                            .with_context(|| format!("writing {}", a.output.display()))?;
-                        }
-                        if let protocol::Body::Snapshot(snap) = &b {
-                            if let Some(json) = scalars.add(&rk, &h, snap) {
-                                rec.write_json(
-                                    &crate::record::scalars::topic(&rk),
-                                    &json,
-                                    now_ns(),
-                                )
-                                .with_context(|| format!("writing {}", a.output.display()))?;
-                            }
-                        }
-                        last_tau.insert(rk.clone(), (h.tau, Instant::now()));
-                        audits.entry(rk.clone()).or_default().add(&h, &b, &bytes);
-                        if h.kind == Kind::RunEnd {
-                            // A run declared lost whose end arrives after all was counted.
-                            if !lost.remove(&rk) {
-                                ended += 1;
-                            }
-                            super::acknowledge(&session, &key, "record");
-                        }
-                    }
-                    Err(e) => {
-                        rejected += 1;
-                        eprintln!("gran-node record: rejected a message on {key}: {e}");
-                    }
-                }
-            }
-        }
-        let quiet = |rk: &RunKey| {
-            last_tau
-                .get(rk)
-                .is_none_or(|(_, t)| t.elapsed() >= super::engines::GRACE)
-        };
-        for rk in engines.lost(|rk| audits.get(rk).is_some_and(|a| a.end.is_some()), quiet) {
-            ended += 1;
-            lost.insert(rk.clone());
-            let a = audits.entry(rk.clone()).or_default();
-            eprintln!(
-                "gran-node record: run {}/{}/{}: its engine is gone (liveliness token ended) \
-                 and no run end followed: incomplete at tau {:.2}, {} snapshots and {} \
-                 collision batches received",
-                rk.scene,
-                rk.engine,
-                rk.run,
-                last_tau.get(&rk).map_or(f64::NAN, |x| x.0),
-                a.snapshots,
-                a.batches
-            );
-        }
-        if last_flush.elapsed() >= Duration::from_secs(1) {
-            rec.flush()
-                .with_context(|| format!("writing {}", a.output.display()))?;
-            last_flush = Instant::now();
-        }
-        if super::listening_done(a.runs, a.idle, ended, last_msg) {
-            break;
-        }
-    }
-    let (messages, bytes) = (rec.messages, rec.bytes);
-    rec.finish()
+    let mut h = Rec {
+        rec,
+        path: &a.output,
+        scalars: Default::default(),
+        last_tau: BTreeMap::new(),
+        last_flush: Instant::now(),
+    };
+    let o = Options {
+        key: &a.key,
+        role: "record",
+        runs: a.runs,
+        idle: a.idle,
+        fetch_starts: false,
+    };
+    let ledger = drive(&session, &o, &mut h, &stop)?;
+    let (messages, bytes) = (h.rec.messages, h.rec.bytes);
+    h.rec
+        .finish()
         .with_context(|| format!("finishing {}", a.output.display()))?;
     session.close().wait().ok();
     println!(
         "recorded {messages} messages ({bytes} bytes) into {}",
         a.output.display()
     );
-    Ok(report(&audits, rejected))
+    Ok(report(&ledger))
 }
 
 /// That `path` can be written as a recording: a regular file (MCAP is written with
@@ -193,23 +200,18 @@ fn check_writable(path: &std::path::Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Prints each run's verdict; failure if any run is incomplete.
-fn report(audits: &BTreeMap<RunKey, Audit>, rejected: u64) -> ExitCode {
-    let mut ok = rejected == 0;
-    for (rk, audit) in audits {
-        let name = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
-        match audit.verdict() {
-            Ok(()) => println!("run {name}: complete"),
-            Err(e) => {
-                ok = false;
-                eprintln!("gran-node record: run {name}: {e}");
-            }
+/// Prints each run's verdict; failure if any run is incomplete, lost or without a run
+/// start, or any message was rejected.
+fn report(ledger: &Ledger<Audit>) -> ExitCode {
+    for c in ledger.verdicts().iter().filter(|c| c.used) {
+        if c.complete && c.verdict == "complete" {
+            println!("run {}: complete", c.run);
         }
     }
-    if rejected > 0 {
-        eprintln!("gran-node record: {rejected} messages rejected (not valid wire messages)");
+    for line in ledger.lines().iter().skip(1) {
+        eprintln!("gran-node record: {line}");
     }
-    if ok {
+    if ledger.all_clean() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

@@ -137,6 +137,8 @@ pub fn records(blob: &[u8]) -> impl Iterator<Item = WireRecord> + '_ {
 
 /// Bytes per cell of a reduced snapshot: count, sum vx, sum vy, sum v^2, sum v^4.
 pub const CELL_BYTES: usize = 40;
+/// Cells per side of a reduced snapshot (the paper's 30 x 30 analysis grid).
+pub const CELL_GRID: usize = 30;
 
 /// Encodes per-cell sums (`Cells::sums` layout).
 pub fn encode_cells(c: &crate::analysis::fields::CellSums) -> Vec<u8> {

@@ -2,17 +2,55 @@
 //!
 //! Owns: what each message carries. Bulk data travels as little-endian blobs whose
 //! layouts [`super::blob`] defines; [`Check`] verifies that a decoded body is
-//! self-consistent (blob lengths match their counts) before anyone reads it.
+//! self-consistent before anyone reads it: blob lengths match their counts (checked
+//! arithmetic, nothing sized from a declared count), every float is finite, every code is
+//! one the format defines. What a body can only be checked against its run's start
+//! (snapshot indices, particle counts) is [`super::ledger::Bounds`]'s.
 
+use super::blob::{CELL_BYTES, CELL_GRID, RECORD_BYTES, SNAPSHOT_BYTES_PER_PARTICLE};
 use serde::{Deserialize, Serialize};
 use serde_bytes::ByteBuf;
+
+/// Most particles a run may declare: the memory cap of scene files
+/// (`config::MAX_PARTICLES`).
+pub const MAX_PARTICLES: u32 = 50_000_000;
+/// Most parts one snapshot or collision batch may be split into.
+pub const MAX_PARTS: u32 = 1 << 12;
+/// Highest [`RunEnd::outcome`] code.
+pub const MAX_OUTCOME: u8 = 4;
 
 /// Consistency checks run on every decoded body.
 pub trait Check {
     /// `Err(reason)` if the body contradicts itself.
-    fn check(&self) -> Result<(), String> {
-        Ok(())
+    fn check(&self) -> Result<(), String>;
+}
+
+/// `Err` naming `what` unless every value is finite.
+fn finite(what: &str, values: &[f64]) -> Result<(), String> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("{what} is {v}, not a finite number")),
+        None => Ok(()),
     }
+}
+
+/// `Err` unless every little-endian f64 of `blob` is finite.
+fn finite_f64s(what: &str, blob: &[u8]) -> Result<(), String> {
+    let bad = blob
+        .chunks_exact(8)
+        .position(|c| !f64::from_le_bytes(c.try_into().unwrap_or([0; 8])).is_finite());
+    match bad {
+        Some(k) => Err(format!("{what} holds a non-finite number at value {k}")),
+        None => Ok(()),
+    }
+}
+
+fn parts_ok(part: u32, parts: u32) -> Result<(), String> {
+    if part >= parts || parts > MAX_PARTS {
+        return Err(format!(
+            "part {part} of {parts} (parts must be 1..={MAX_PARTS})"
+        ));
+    }
+    Ok(())
 }
 
 /// The metadata of a run, sent first (and answered to late joiners).
@@ -44,7 +82,52 @@ pub struct RunStart {
     pub meta_json: String,
 }
 
-impl Check for RunStart {}
+impl Check for RunStart {
+    fn check(&self) -> Result<(), String> {
+        finite(
+            "a float of the run start",
+            &[
+                self.box_side,
+                self.restitution,
+                self.snapshot_every,
+                self.collision_window,
+                self.record_probability,
+            ],
+        )?;
+        if self.particles == 0 || self.particles > MAX_PARTICLES {
+            return Err(format!(
+                "particles = {} (must be 1..={MAX_PARTICLES})",
+                self.particles
+            ));
+        }
+        if self.box_side <= 0.0 || self.snapshot_every <= 0.0 {
+            return Err(format!(
+                "box_side = {} and snapshot_every = {} must be positive",
+                self.box_side, self.snapshot_every
+            ));
+        }
+        let per = self.collision_window / self.snapshot_every;
+        if per.round() < 1.0 || (per - per.round()).abs() > 1e-6 * per || per > 1e6 {
+            return Err(format!(
+                "collision_window = {} is not a positive multiple of snapshot_every = {}",
+                self.collision_window, self.snapshot_every
+            ));
+        }
+        if !(self.record_probability > 0.0 && self.record_probability <= 1.0) {
+            return Err(format!(
+                "record_probability = {} is not in (0, 1]",
+                self.record_probability
+            ));
+        }
+        if !(self.restitution > 0.0 && self.restitution <= 1.0) {
+            return Err(format!(
+                "restitution = {} is not in (0, 1]",
+                self.restitution
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// All positions and velocities at one snapshot, or one numbered part of them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,14 +165,16 @@ impl Snapshot {
 
 impl Check for Snapshot {
     fn check(&self) -> Result<(), String> {
-        let per = super::blob::SNAPSHOT_BYTES_PER_PARTICLE;
+        let per = SNAPSHOT_BYTES_PER_PARTICLE;
         if self.data.len() % per != 0 {
             return Err(format!(
                 "data of {} bytes is not a multiple of {per}",
                 self.data.len()
             ));
         }
-        if self.part >= self.parts || self.first as usize + self.count() > self.particles as usize {
+        parts_ok(self.part, self.parts)?;
+        let end = u64::from(self.first) + self.count() as u64;
+        if self.particles > MAX_PARTICLES || end > u64::from(self.particles) {
             return Err(format!(
                 "part {}/{} with particles {}+{} of {}",
                 self.part,
@@ -99,7 +184,14 @@ impl Check for Snapshot {
                 self.particles
             ));
         }
-        Ok(())
+        if self.elastic > 1 {
+            return Err(format!("elastic = {} (must be 0 or 1)", self.elastic));
+        }
+        finite(
+            "a float of the snapshot",
+            &[self.time, self.velocity_scale, self.energy_scale],
+        )?;
+        finite_f64s("the snapshot data", &self.data)
     }
 }
 
@@ -131,17 +223,30 @@ impl CollisionBatch {
 
 impl Check for CollisionBatch {
     fn check(&self) -> Result<(), String> {
-        let per = super::blob::RECORD_BYTES;
+        let per = RECORD_BYTES;
         if self.records.len() % per != 0 {
             return Err(format!(
                 "records of {} bytes are not a multiple of {per}",
                 self.records.len()
             ));
         }
-        if self.part >= self.parts {
-            return Err(format!("part {} of {}", self.part, self.parts));
+        parts_ok(self.part, self.parts)?;
+        finite("a float of the batch", &[self.time0, self.probability])?;
+        if !(self.probability > 0.0 && self.probability <= 1.0) {
+            return Err(format!(
+                "probability = {} is not in (0, 1]",
+                self.probability
+            ));
         }
-        Ok(())
+        let bad = self.records.chunks_exact(per).position(|r| {
+            r[8..]
+                .chunks_exact(4)
+                .any(|c| !f32::from_le_bytes(c.try_into().unwrap_or([0; 4])).is_finite())
+        });
+        match bad {
+            Some(k) => Err(format!("collision record {k} holds a non-finite number")),
+            None => Ok(()),
+        }
     }
 }
 
@@ -156,7 +261,11 @@ pub struct Status {
     pub elapsed: f64,
 }
 
-impl Check for Status {}
+impl Check for Status {
+    fn check(&self) -> Result<(), String> {
+        finite("a float of the status", &[self.rate, self.elapsed])
+    }
+}
 
 /// Totals of a finished run: what a receiver must have seen.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -178,7 +287,21 @@ pub struct RunEnd {
     pub diagnostic: String,
 }
 
-impl Check for RunEnd {}
+impl Check for RunEnd {
+    fn check(&self) -> Result<(), String> {
+        if self.outcome > MAX_OUTCOME {
+            return Err(format!(
+                "outcome {} (codes are 0..={MAX_OUTCOME})",
+                self.outcome
+            ));
+        }
+        finite("tc_fraction", &[self.tc_fraction])?;
+        if !(0.0..=1.0).contains(&self.tc_fraction) {
+            return Err(format!("tc_fraction = {} is not in [0, 1]", self.tc_fraction));
+        }
+        Ok(())
+    }
+}
 
 /// A reduced snapshot: exact per-cell sums on the analysis grid, in the stored (scaled)
 /// velocities. Engines send one at every snapshot when full dumps are sparser.
@@ -205,15 +328,27 @@ pub struct Cells {
 
 impl Check for Cells {
     fn check(&self) -> Result<(), String> {
-        let want = (self.grid as usize).pow(2) * super::blob::CELL_BYTES;
-        if self.sums.len() != want {
+        // The grid is the analysis grid: nothing is sized from the declared value.
+        if self.grid as usize != CELL_GRID {
             return Err(format!(
-                "sums of {} bytes for a {}x{} grid (want {want})",
-                self.sums.len(),
-                self.grid,
+                "grid = {} (reduced snapshots are on the {CELL_GRID} x {CELL_GRID} grid)",
                 self.grid
             ));
         }
-        Ok(())
+        let want = CELL_GRID * CELL_GRID * CELL_BYTES;
+        if self.sums.len() != want {
+            return Err(format!(
+                "sums of {} bytes for a {CELL_GRID}x{CELL_GRID} grid (want {want})",
+                self.sums.len(),
+            ));
+        }
+        if self.particles > MAX_PARTICLES || self.elastic > 1 {
+            return Err(format!(
+                "particles = {}, elastic = {}",
+                self.particles, self.elastic
+            ));
+        }
+        finite("a float of the cells", &[self.time, self.velocity_scale])?;
+        finite_f64s("the cell sums", &self.sums)
     }
 }

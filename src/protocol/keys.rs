@@ -11,7 +11,8 @@
 //! | `gran/analysis/<scene>/<engine>/<what>` | analysis results | analyzer | recorder (never re-ingested as data) |
 //! | `gran/analysis/<scene>/<engine>/<run>/ack/<id>` | empty: the analyzer's "run end received" | analyzer | the engine |
 //!
-//! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces.
+//! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces,
+//! and never `.` or `..` (ids become folder names under an analysis's `--out`).
 
 use super::Kind;
 use std::fmt;
@@ -60,6 +61,9 @@ impl Id {
         }
         if value.contains(['/', '*', '$', '?', '#']) {
             return Err(err("it contains one of / * $ ? #"));
+        }
+        if value == "." || value == ".." {
+            return Err(err("`.` and `..` name folders, not runs"));
         }
         Ok(Self(value.to_string()))
     }
@@ -210,7 +214,7 @@ mod tests {
         assert_eq!(rk.meta(), "gran/meta/paper-md-n0.05/md/3");
         assert!(RunKey::parse_data("gran/analysis/a/md/3/snapshot").is_none());
         assert!(RunKey::parse_data("gran/data/a/md/x/snapshot").is_none());
-        for bad in ["", "a/b", "a*", "$x", "q?", "#", "a b", "é"] {
+        for bad in ["", "a/b", "a*", "$x", "q?", "#", "a b", "é", ".", ".."] {
             assert!(Id::new("scene", bad).is_err(), "{bad:?}");
         }
         assert_eq!(data_filter(None, Some(&id("dsmc"))), "gran/data/*/dsmc/**");

@@ -25,6 +25,7 @@
 pub mod blob;
 pub mod body;
 pub mod keys;
+pub mod ledger;
 pub mod stream;
 
 use bincode::config::{Configuration, Fixint, Limit, LittleEndian};

@@ -278,7 +278,7 @@ impl<S: Sink> Observer for RunStream<S> {
     }
 }
 
-/// What a receiver saw of one run.
+/// What a receiver saw of one run (of one producer: see [`super::ledger`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Audit {
     seen: BTreeMap<u64, u64>,
@@ -288,22 +288,29 @@ pub struct Audit {
     pub snapshots: u64,
     /// Collision-batch messages received.
     pub batches: u64,
-    /// Duplicate sequence numbers received.
+    /// Messages dropped because their sequence number had arrived already.
     pub duplicates: u64,
+    /// Of those, the ones whose bytes differed from the first arrival's.
+    pub conflicts: u64,
     end_seq: Option<u64>,
 }
 
 impl Audit {
-    /// Records one data message (status messages are not audited).
-    pub fn add(&mut self, header: &Header, body: &Body, message: &[u8]) {
+    /// Records one data message (status messages are not audited); false if its
+    /// sequence number arrived before (a duplicate: counted, and to be dropped).
+    pub fn add(&mut self, header: &Header, body: &Body, message: &[u8]) -> bool {
         if header.kind == Kind::Status {
-            return;
+            return true;
         }
         let hash = message_hash(message);
-        if self.seen.insert(header.seq, hash).is_some() {
+        if let Some(&first) = self.seen.get(&header.seq) {
             self.duplicates += 1;
-            return;
+            if first != hash {
+                self.conflicts += 1;
+            }
+            return false;
         }
+        self.seen.insert(header.seq, hash);
         match body {
             Body::Snapshot(_) | Body::Cells(_) => self.snapshots += 1,
             Body::CollisionBatch(_) => self.batches += 1,
@@ -313,21 +320,66 @@ impl Audit {
             }
             _ => {}
         }
+        true
     }
 
-    /// Sequence numbers missing below the run end (or below the highest seen).
-    pub fn missing(&self) -> Vec<u64> {
-        let top = self
-            .end_seq
-            .or(self.seen.keys().next_back().map(|&s| s + 1))
-            .unwrap_or(0);
-        (0..top).filter(|s| !self.seen.contains_key(s)).collect()
+    /// Whether sequence number `seq` arrived already.
+    pub fn has(&self, seq: u64) -> bool {
+        self.seen.contains_key(&seq)
+    }
+
+    /// Sequence numbers below which every message should have arrived: the run end's,
+    /// or one past the highest seen.
+    fn top(&self) -> u64 {
+        self.end_seq
+            .or(self.seen.keys().next_back().map(|&s| s.saturating_add(1)))
+            .unwrap_or(0)
+    }
+
+    /// How many sequence numbers are missing below the run end (or the highest seen);
+    /// counted from what arrived, never by walking a declared range.
+    pub fn missing_count(&self) -> u64 {
+        let top = self.top();
+        top - self.seen.range(..top).count() as u64
+    }
+
+    /// The lowest missing sequence number, if any.
+    pub fn first_missing(&self) -> Option<u64> {
+        let top = self.top();
+        let mut want = 0;
+        for &s in self.seen.keys() {
+            if s >= top || s != want {
+                break;
+            }
+            want += 1;
+        }
+        (want < top).then_some(want)
     }
 
     /// Every message of the run arrived, but their contents disagree with the run
     /// end's checksum or counts: damaged data, not a cut-off run.
     pub fn corrupted(&self) -> bool {
-        self.end.is_some() && self.missing().is_empty() && self.verdict().is_err()
+        self.end.is_some() && self.missing_count() == 0 && self.verdict().is_err()
+    }
+
+    /// What the audit dropped, for the verdict line: "3 duplicates dropped".
+    pub fn dropped(&self) -> Option<String> {
+        match (self.duplicates, self.conflicts) {
+            (0, _) => None,
+            (d, 0) => Some(format!("{d} duplicates dropped")),
+            (d, c) => Some(format!(
+                "{d} duplicates dropped ({c} with other bytes than the first copy)"
+            )),
+        }
+    }
+
+    /// The verdict as one line: "complete", or why not; with what was dropped.
+    pub fn line(&self) -> String {
+        let v = self.verdict().map_or_else(|e| e, |()| "complete".into());
+        match self.dropped() {
+            Some(d) => format!("{v}; {d}"),
+            None => v,
+        }
     }
 
     /// `Ok` if the run ended and every message before its end arrived intact.
@@ -338,12 +390,10 @@ impl Audit {
                 self.seen.len()
             ));
         };
-        let missing = self.missing();
-        if !missing.is_empty() {
+        if let Some(first) = self.first_missing() {
             return Err(format!(
-                "{} messages missing (first seq {})",
-                missing.len(),
-                missing[0]
+                "{} messages missing (first seq {first})",
+                self.missing_count()
             ));
         }
         let end_seq = self.end_seq.unwrap_or(0);
