@@ -71,7 +71,8 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
 /// run start, or anything was rejected (the numbers of what did arrive were computed;
 /// `summary.json` says `complete = false` for an incomplete run).
 fn verdict(an: &Analyzer) -> bool {
-    for line in an.ledger.lines() {
+    let note = "; analysed as received (summary.json: complete = false)";
+    for line in an.ledger.lines(note) {
         eprintln!("gran-node analyze: {line}");
     }
     an.ledger.all_clean()
@@ -247,14 +248,18 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
         }
     }
     if damage.is_none() {
+        if let Some(r) = an.ledger.rejects.summary() {
+            damage = Some(format!(
+                "{}: {r}: damaged or foreign data; the rest was analysed",
+                names(inputs)
+            ));
+        }
+    }
+    if damage.is_none() {
         if let Some((rk, r)) = an.runs().find(|(_, r)| r.audit.corrupted()) {
             damage = Some(format!(
                 "{}: run {}/{}/{} is damaged: {}; it was analysed as received",
-                inputs
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                names(inputs),
                 rk.scene,
                 rk.engine,
                 rk.run,
@@ -263,4 +268,9 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
         }
     }
     Ok((an, damage))
+}
+
+fn names(inputs: &[PathBuf]) -> String {
+    let v: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+    v.join(", ")
 }

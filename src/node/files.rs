@@ -41,20 +41,26 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
         i.bytes,
         i.channels.len()
     );
-    for (rk, r) in &i.runs {
+    for (rk, c) in i.ledger.copies() {
+        let r = &c.tally;
         let (t0, t1) = r.tau.unwrap_or((0.0, 0.0));
         let kinds: Vec<String> = r.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
-        let verdict = r.audit.verdict().map_or_else(|e| e, |()| "complete".into());
+        let mut verdict = r.audit.line();
+        if c.start.is_none() {
+            verdict = format!("no run start; {verdict}");
+        }
         println!(
-            "run {}/{}/{}: tau {t0} to {t1}, {}; {verdict}",
+            "run {}/{}/{} (producer {:016x}): tau {t0} to {t1}, {}; {verdict}",
             rk.scene,
             rk.engine,
             rk.run,
+            c.producer,
             kinds.join(", ")
         );
     }
-    if i.rejected > 0 {
-        println!("{} messages are not valid wire messages", i.rejected);
+    let rejected = i.ledger.rejects.summary();
+    if let Some(r) = &rejected {
+        println!("{r}: not valid wire messages");
     }
     if let Some(d) = &i.damage {
         println!("damaged or unfinished: {d} (use `gran-node recover`)");
@@ -64,28 +70,25 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
             i.messages
         );
     }
-    if let Some((rk, r)) = i.runs.iter().find(|(_, r)| r.audit.corrupted()) {
+    if let Some((rk, c)) = i.ledger.copies().find(|(_, c)| c.tally.audit.corrupted()) {
         anyhow::bail!(
             "{}: run {}/{}/{} is damaged: {}",
             a.input.display(),
             rk.scene,
             rk.engine,
             rk.run,
-            r.audit.verdict().err().unwrap_or_default()
+            c.tally.audit.verdict().err().unwrap_or_default()
         );
     }
-    if i.rejected > 0 {
-        anyhow::bail!(
-            "{}: {} messages are not valid wire messages",
-            a.input.display(),
-            i.rejected
-        );
+    if let Some(r) = rejected {
+        anyhow::bail!("{}: {r}: not valid wire messages", a.input.display());
     }
     Ok(ExitCode::SUCCESS)
 }
 
 /// Rewrites the readable part of a damaged recording into a complete one.
 pub fn recover(a: &RecoverArgs) -> anyhow::Result<ExitCode> {
+    refuse_same_file(&a.input, &a.output)?;
     let input = super::open_recording(&a.input)?;
     let output = std::fs::File::create(&a.output)
         .with_context(|| format!("cannot create {}", a.output.display()))?;
@@ -96,4 +99,23 @@ pub fn recover(a: &RecoverArgs) -> anyhow::Result<ExitCode> {
         println!("{} ended early: {d}", a.input.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses to write `output` when it is the file `input` (the same device and inode,
+/// whatever the path): creating it would truncate the only copy before it is read.
+pub fn refuse_same_file(input: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let (Ok(i), Ok(o)) = (std::fs::metadata(input), std::fs::metadata(output)) else {
+        return Ok(());
+    };
+    if (i.dev(), i.ino()) == (o.dev(), o.ino()) {
+        return Err(super::BadInput(format!(
+            "{} is the input {}: refusing to overwrite the recording being read \
+             (write to another file)",
+            output.display(),
+            input.display()
+        ))
+        .into());
+    }
+    Ok(())
 }

@@ -100,6 +100,15 @@ pub trait Handler {
     }
 }
 
+/// Whether the data of run `rk` falls under the key expression `key`.
+fn subscribed(key: &str, rk: &RunKey) -> bool {
+    use zenoh::key_expr::KeyExpr;
+    match (KeyExpr::try_from(key), KeyExpr::try_from(rk.all_data())) {
+        (Ok(k), Ok(r)) => k.intersects(&r),
+        _ => true,
+    }
+}
+
 /// The driver's settings.
 pub struct Options<'a> {
     /// Key expression to subscribe to.
@@ -166,7 +175,10 @@ pub fn drive<H: Handler>(
             }
         }
         let quiet = |rk: &RunKey| received.get(rk).is_none_or(|t| t.elapsed() >= GRACE);
-        for rk in engines.lost(|rk| ledger.has_end(rk), quiet) {
+        // Only runs this node listens to: `record --key` of one scene must not declare
+        // the engines of the others lost.
+        let mine = |rk: &RunKey| subscribed(o.key, rk);
+        for rk in engines.lost(|rk| ledger.has_end(rk) || !mine(rk), quiet) {
             if ledger.mark_lost(&rk) {
                 ended += 1;
             }

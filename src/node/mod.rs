@@ -7,6 +7,7 @@ pub mod bench;
 mod bench_bus;
 mod bench_dsmc;
 mod bench_sweep;
+mod children;
 pub mod dsmc;
 pub mod engine_args;
 mod engines;

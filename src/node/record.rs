@@ -208,7 +208,7 @@ fn report(ledger: &Ledger<Audit>) -> ExitCode {
             println!("run {}: complete", c.run);
         }
     }
-    for line in ledger.lines().iter().skip(1) {
+    for line in ledger.lines("").iter().skip(1) {
         eprintln!("gran-node record: {line}");
     }
     if ledger.all_clean() {

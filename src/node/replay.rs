@@ -19,7 +19,7 @@ pub struct ReplayArgs {
     #[command(flatten)]
     transport: TransportArgs,
     /// Play at X times the recorded pace (default: as fast as possible).
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", value_parser = positive_rate)]
     rate: Option<f64>,
     /// Skip messages before this tau.
     #[arg(long, value_name = "TAU")]
@@ -49,7 +49,8 @@ pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
         }
         if let Some(rate) = a.rate.filter(|r| *r > 0.0) {
             let t0 = *first.get_or_insert(m.log_time);
-            let due = Duration::from_nanos(((m.log_time - t0) as f64 / rate) as u64);
+            // Log times are wall clocks: one that steps back must not panic.
+            let due = Duration::from_nanos((m.log_time.saturating_sub(t0) as f64 / rate) as u64);
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
@@ -77,4 +78,11 @@ fn wanted(a: &ReplayArgs, m: &record::Recorded) -> bool {
         return true;
     };
     a.from.is_none_or(|f| h.tau >= f) && a.to.is_none_or(|t| h.tau <= t)
+}
+
+fn positive_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("{s:?} is not a positive, finite rate")),
+    }
 }

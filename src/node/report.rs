@@ -130,8 +130,43 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
     out.push_str("</table>\n");
 }
 
-/// Writes `DIR/index.html` for the scenes of a run that took `wall` seconds.
-pub fn write(dir: &Path, scenes: &[Scene], wall: f64) -> anyhow::Result<()> {
+/// The failed and incomplete runs, other copies of runs and rejected messages (the
+/// analyzer's `verdicts.json`), as a section of the report; nothing if all is well.
+fn problems(out: &mut String, analysis: &Path, failures: &[String]) {
+    let text = std::fs::read_to_string(analysis.join("verdicts.json")).unwrap_or_default();
+    let v: Value = serde_json::from_str(&text).unwrap_or_default();
+    let others: Vec<String> = v["copies"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|c| c["used"] == false)
+        .map(|c| {
+            let s = |k: &str| c[k].as_str().unwrap_or("").to_string();
+            format!("run {} (producer {}): {}; recorded, not analysed", s("run"), s("producer"), s("verdict"))
+        })
+        .collect();
+    let rejected = v["rejected_total"].as_u64().unwrap_or(0);
+    if failures.is_empty() && others.is_empty() && rejected == 0 {
+        return;
+    }
+    out.push_str("<h2>Failed runs, other copies, rejected messages</h2>\n<ul class=\"problems\">\n");
+    for line in failures.iter().chain(&others) {
+        let _ = writeln!(out, "<li>{}</li>", html(line));
+    }
+    if rejected > 0 {
+        let _ = writeln!(out, "<li>{rejected} messages rejected by the analyzer: {}</li>", html(&v["rejected"].to_string()));
+    }
+    out.push_str("</ul>\n");
+}
+
+/// Text made safe for HTML.
+fn html(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Writes `DIR/index.html` for the scenes of a run that took `wall` seconds, with the
+/// runs that failed (`failures`, one line each).
+pub fn write(dir: &Path, scenes: &[Scene], wall: f64, failures: &[String]) -> anyhow::Result<()> {
     let mut out = String::from(
         "<!doctype html><meta charset=\"utf-8\"><title>gran-node run</title>\
          <style>body{font-family:sans-serif;max-width:70em;margin:auto}\
@@ -146,6 +181,7 @@ pub fn write(dir: &Path, scenes: &[Scene], wall: f64) -> anyhow::Result<()> {
         scenes.iter().map(|s| s.runs).sum::<u32>()
     );
     let analysis = dir.join("analysis");
+    problems(&mut out, &analysis, failures);
     for s in scenes {
         let p = analysis
             .join(&s.name)

@@ -4,16 +4,22 @@
 //! Owns: the plan (every run of every scene, each with the engine its file names), the
 //! model statement per scene, starting and waiting for the children (MD runs `--jobs`
 //! at a time, one DSMC run at a time on all threads), progress, Ctrl-C (SIGINT to every
-//! child: the recorder closes its file, nothing recorded is lost), and the report
-//! (`index.html`, by [`super::report`]). Children's logs go to `DIR/logs/`.
+//! child: the recorder closes its file, nothing recorded is lost), the verdict and the
+//! exit code, and the report (`index.html`, by [`super::report`]). Children's logs go
+//! to `DIR/logs/`; no child outlives `run` ([`super::children::Children`]).
+//!
+//! Exit codes: 130 if interrupted; 2 for bad input (nothing started); 1 if a run failed
+//! (its engine could not start, or exited other than completed or collapsed), a run
+//! arrived incomplete, or the recorder or analyzer failed; 3 if a run collapsed; else 0.
+//! A run that fails does not stop the suite.
 
+use super::children::Children;
 use super::signal::Stop;
 use crate::config::{EngineKind, Scene};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitCode, Stdio};
+use std::process::{ExitCode, ExitStatus};
 use std::time::{Duration, Instant};
 
 /// Arguments of `gran-node run`.
@@ -54,29 +60,19 @@ pub fn model_statement(s: &Scene) -> String {
     }
 }
 
-fn child(args: &[&str], log: &Path, capture_stdout: bool) -> anyhow::Result<Child> {
-    let exe = std::env::current_exe().context("locating the gran-node binary")?;
-    let err = File::create(log).with_context(|| format!("creating {}", log.display()))?;
-    let out = if capture_stdout {
-        Stdio::piped()
-    } else {
-        Stdio::from(err.try_clone()?)
-    };
-    Command::new(exe)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(out)
-        .stderr(Stdio::from(err))
-        .spawn()
-        .with_context(|| format!("starting gran-node {}", args.join(" ")))
+/// How one engine run ended, as `run` saw it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunFate {
+    /// Exit 0: completed, and acknowledged by the recorder and the analyzer.
+    Completed,
+    /// Exit 3: inelastic collapse (a result, not a failure).
+    Collapsed,
+    /// Could not start, or exited otherwise: why.
+    Failed(String),
 }
 
-fn interrupt(c: &Child) {
-    // SAFETY: kill(2) on a child's pid with a valid signal number has no memory effects.
-    unsafe {
-        libc::kill(c.id() as libc::pid_t, libc::SIGINT);
-    }
-}
+/// Each run's name (`scene/engine/K`) and fate, in plan order.
+pub type Fates = Vec<(String, RunFate)>;
 
 /// Runs `gran-node run`.
 pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
@@ -98,72 +94,142 @@ pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
             })
         })
         .collect();
-    let total = jobs.len().to_string();
     let stop = Stop::install();
+    let mut kids = Children::default();
+    let started = Instant::now();
+    let (fates, helpers_ok) = suite(a, &jobs, &logs, &mut kids, &stop)?;
+    drop(kids);
+    let wall = started.elapsed().as_secs_f64();
+    let incomplete = incomplete_runs(&a.out.join("analysis"));
+    let failures = failure_lines(&fates, &incomplete, helpers_ok);
+    super::report::write(&a.out, &scenes, wall, &failures)?;
+    for f in &failures {
+        eprintln!("gran-node run: {f}");
+    }
+    let code = exit_code(stop.requested(), &fates, &failures);
+    println!(
+        "gran-node run: {} runs in {wall:.0} s, {} -> {}",
+        jobs.len(),
+        verdict_words(&fates, &failures),
+        a.out.join("index.html").display()
+    );
+    Ok(ExitCode::from(code))
+}
+
+/// Starts router, recorder and analyzer, runs every engine, waits for the listeners;
+/// the fates of the runs and whether both listeners exited 0.
+fn suite(
+    a: &RunArgs,
+    jobs: &[Job],
+    logs: &Path,
+    kids: &mut Children,
+    stop: &Stop,
+) -> anyhow::Result<(Fates, bool)> {
+    let total = jobs.len().to_string();
     let port = std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port();
     let ep = format!("tcp/127.0.0.1:{port}");
-    let mut router = child(
-        &["router", "--listen", &ep],
-        &logs.join("router.log"),
-        false,
-    )?;
+    let router = kids.start(&["router", "--listen", &ep], &logs.join("router.log"), false)?;
     wait_port(port)?;
     let file = a.out.join("recording.mcap");
     let analysis = a.out.join("analysis");
-    let mut helpers = vec![
-        child(
-            &[
-                "record",
-                "--connect",
-                &ep,
-                "-o",
-                path(&file)?,
-                "--runs",
-                &total,
-            ],
-            &logs.join("record.log"),
-            false,
-        )?,
-        child(
-            &[
-                "analyze",
-                "--connect",
-                &ep,
-                "--runs",
-                &total,
-                "--out",
-                path(&analysis)?,
-            ],
-            &logs.join("analyze.log"),
-            false,
-        )?,
-    ];
-    let started = Instant::now();
+    let listen = ["--connect", &ep, "--runs", &total];
+    let rec = kids.start(
+        &[&["record", "-o", path(&file)?][..], &listen[..]].concat(),
+        &logs.join("record.log"),
+        false,
+    )?;
+    let an = kids.start(
+        &[&["analyze", "--out", path(&analysis)?][..], &listen[..]].concat(),
+        &logs.join("analyze.log"),
+        false,
+    )?;
     let jobs_at_once = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
-    let finished = run_engines(&jobs, &ep, &logs, jobs_at_once, &stop)?;
-    if !finished {
-        helpers.iter().for_each(interrupt);
-    }
-    for h in &mut helpers {
-        wait_child(h, Duration::from_secs(600), &stop)?;
-    }
-    interrupt(&router);
-    let _ = wait_child(&mut router, Duration::from_secs(10), &stop);
-    let _ = router.kill();
-    let wall = started.elapsed().as_secs_f64();
-    super::report::write(&a.out, &scenes, wall)?;
-    println!(
-        "gran-node run: {} runs in {wall:.0} s -> {}",
-        jobs.len(),
-        a.out.join("index.html").display()
-    );
-    Ok(if finished {
-        ExitCode::SUCCESS
+    let fates = run_engines(jobs, &ep, logs, jobs_at_once, stop, kids)?;
+    // Every engine that exited 0 was acknowledged by both listeners; a run that never
+    // started (or died before its token) will never end for them: give them a moment
+    // for what is in flight, then stop them rather than wait for runs that cannot come.
+    let all_done = fates.len() == jobs.len()
+        && fates.iter().all(|(_, f)| *f == RunFate::Completed);
+    let patience = if all_done && !stop.requested() {
+        Duration::from_secs(600)
     } else {
-        ExitCode::from(130)
-    })
+        super::engines::GRACE + Duration::from_secs(3)
+    };
+    let deadline = Instant::now() + patience;
+    let mut helpers_ok = true;
+    for (id, name) in [(rec, "recorder"), (an, "analyzer")] {
+        let status = kids.wait(id, deadline)?;
+        if !status.is_some_and(|s| s.success()) {
+            helpers_ok = false;
+            let how = status.map_or("was killed".to_string(), |s| format!("exited with {s}"));
+            eprintln!("gran-node run: the {name} {how} (see logs/)");
+        }
+    }
+    kids.wait(router, Instant::now())?;
+    Ok((fates, helpers_ok))
+}
+
+/// Runs whose used copy the analyzer found incomplete (`analysis/verdicts.json`).
+fn incomplete_runs(analysis: &Path) -> Vec<(String, String)> {
+    let Ok(text) = std::fs::read_to_string(analysis.join("verdicts.json")) else {
+        return vec![];
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    v["copies"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|c| c["used"] == true && c["complete"] == false)
+        .map(|c| {
+            let s = |k: &str| c[k].as_str().unwrap_or("").to_string();
+            (s("run"), s("verdict"))
+        })
+        .collect()
+}
+
+/// One line per failed or incomplete run, and for listeners that failed.
+fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: bool) -> Vec<String> {
+    let mut out: Vec<String> = fates
+        .iter()
+        .filter_map(|(run, f)| match f {
+            RunFate::Failed(why) => Some(format!("run {run} failed: {why}")),
+            _ => None,
+        })
+        .collect();
+    for (run, why) in incomplete {
+        if !fates.iter().any(|(r, f)| r == run && matches!(f, RunFate::Failed(_))) {
+            out.push(format!("run {run} is incomplete: {why}"));
+        }
+    }
+    if !helpers_ok {
+        out.push("the recorder or the analyzer failed (see logs/record.log, logs/analyze.log)".into());
+    }
+    out
+}
+
+/// The exit code of the rules in the module doc.
+fn exit_code(interrupted: bool, fates: &Fates, failures: &[String]) -> u8 {
+    if interrupted {
+        130
+    } else if !failures.is_empty() {
+        1
+    } else if fates.iter().any(|(_, f)| *f == RunFate::Collapsed) {
+        super::EXIT_COLLAPSE
+    } else {
+        0
+    }
+}
+
+fn verdict_words(fates: &Fates, failures: &[String]) -> String {
+    let count = |want: fn(&RunFate) -> bool| fates.iter().filter(|(_, f)| want(f)).count();
+    format!(
+        "{} completed, {} collapsed, {} failed or incomplete",
+        count(|f| *f == RunFate::Completed),
+        count(|f| *f == RunFate::Collapsed),
+        failures.len()
+    )
 }
 
 fn path(p: &Path) -> anyhow::Result<&str> {
@@ -182,51 +248,39 @@ fn wait_port(port: u16) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Waits for a child (or a stop request, then it is interrupted and awaited).
-fn wait_child(c: &mut Child, limit: Duration, stop: &Stop) -> anyhow::Result<()> {
-    let end = Instant::now() + limit;
-    let mut asked = false;
-    loop {
-        if let Some(status) = c.try_wait()? {
-            if !status.success() && !asked {
-                eprintln!("gran-node run: a child exited with {status} (see logs/)");
-            }
-            return Ok(());
-        }
-        if (stop.requested() || Instant::now() > end) && !asked {
-            interrupt(c);
-            asked = true;
-        }
-        std::thread::sleep(Duration::from_millis(50));
+/// The fate of an engine run from its exit status.
+fn fate(status: ExitStatus, log: &str) -> RunFate {
+    match status.code() {
+        Some(0) => RunFate::Completed,
+        Some(c) if c == i32::from(super::EXIT_COLLAPSE) => RunFate::Collapsed,
+        _ => RunFate::Failed(format!("its engine exited with {status} (see {log})")),
     }
 }
 
-/// Runs the engines: MD `at_once` at a time, DSMC one at a time; false if stopped.
+/// Runs the engines: MD `at_once` at a time, DSMC one at a time; each run's fate (the
+/// runs not started when a stop was requested are left out).
 fn run_engines(
     jobs: &[Job],
     ep: &str,
     logs: &Path,
     at_once: usize,
     stop: &Stop,
-) -> anyhow::Result<bool> {
+    kids: &mut Children,
+) -> anyhow::Result<Fates> {
     let bar = ProgressBar::new(jobs.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("runs [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut running: Vec<(Child, bool)> = Vec::new();
+    let mut fates: Vec<Option<RunFate>> = vec![None; jobs.len()];
+    let mut running: Vec<(u32, usize)> = Vec::new();
     let mut next = 0;
-    while next < jobs.len() || !running.is_empty() {
+    while (next < jobs.len() && !stop.requested()) || !running.is_empty() {
         if stop.requested() {
-            running.iter().for_each(|(c, _)| interrupt(c));
-            for (c, _) in &mut running {
-                let _ = c.wait();
-            }
-            bar.abandon_with_message("stopped");
-            return Ok(false);
+            running.iter().for_each(|(id, _)| kids.get(*id).into_iter().for_each(super::children::interrupt));
         }
-        let dsmc_running = running.iter().any(|(_, d)| *d);
-        if let Some(j) = jobs.get(next) {
+        let dsmc_running = running.iter().any(|(_, j)| jobs[*j].scene.engine == EngineKind::Dsmc);
+        if let Some(j) = jobs.get(next).filter(|_| !stop.requested()) {
             let dsmc = j.scene.engine == EngineKind::Dsmc;
             let room = if dsmc {
                 running.is_empty()
@@ -234,27 +288,30 @@ fn run_engines(
                 !dsmc_running && running.len() < at_once
             };
             if room {
-                running.push((start_engine(j, ep, logs)?, dsmc));
+                match start_engine(j, ep, logs, kids) {
+                    Ok(id) => running.push((id, next)),
+                    Err(e) => {
+                        let why = format!("could not start: {e:#}");
+                        say(&bar, &format!("gran-node run: {} {why}", name(j)));
+                        fates[next] = Some(RunFate::Failed(why));
+                        bar.inc(1);
+                    }
+                }
                 next += 1;
                 continue;
             }
         }
         let mut k = 0;
         while k < running.len() {
-            if let Some(status) = running[k].0.try_wait()? {
-                let (mut c, _) = running.swap_remove(k);
-                let mut line = String::new();
-                if let Some(mut out) = c.stdout.take() {
-                    use std::io::Read;
-                    out.read_to_string(&mut line).ok();
-                }
+            let (id, j) = running[k];
+            if let Some((status, line)) = kids.reap(id)? {
+                running.swap_remove(k);
                 say(&bar, line.trim_end());
-                if !status.success() {
-                    say(
-                        &bar,
-                        &format!("gran-node run: an engine exited with {status}"),
-                    );
+                let f = fate(status, &log_name(&jobs[j]));
+                if let RunFate::Failed(why) = &f {
+                    say(&bar, &format!("gran-node run: {}: {why}", name(&jobs[j])));
                 }
+                fates[j] = Some(f);
                 bar.inc(1);
             } else {
                 k += 1;
@@ -262,12 +319,23 @@ fn run_engines(
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    bar.finish_and_clear();
-    Ok(true)
+    if stop.requested() {
+        bar.abandon_with_message("stopped");
+    } else {
+        bar.finish_and_clear();
+    }
+    Ok(jobs
+        .iter()
+        .zip(fates)
+        .filter_map(|(j, f)| f.map(|f| (name(j), f)))
+        .collect())
 }
 
 /// A line above the progress bar, or on stdout when there is no bar (not a terminal).
 fn say(bar: &ProgressBar, line: &str) {
+    if line.is_empty() {
+        return;
+    }
     if bar.is_hidden() {
         println!("{line}");
     } else {
@@ -275,11 +343,19 @@ fn say(bar: &ProgressBar, line: &str) {
     }
 }
 
-fn start_engine(j: &Job, ep: &str, logs: &Path) -> anyhow::Result<Child> {
+fn name(j: &Job) -> String {
+    format!("{}/{}/{}", j.scene.name, j.scene.engine.as_str(), j.run)
+}
+
+fn log_name(j: &Job) -> String {
+    format!("logs/{}-{}-{}.log", j.scene.name, j.scene.engine.as_str(), j.run)
+}
+
+fn start_engine(j: &Job, ep: &str, logs: &Path, kids: &mut Children) -> anyhow::Result<u32> {
     let engine = j.scene.engine.as_str();
     let run = j.run.to_string();
     let log = logs.join(format!("{}-{engine}-{}.log", j.scene.name, j.run));
-    child(
+    kids.start(
         &[
             engine,
             "--connect",

@@ -20,6 +20,8 @@ use std::io::{Read, Seek, Write};
 pub const SCHEMA_NAME: &str = "gran-node.wire.v1";
 /// Message encoding of every channel (the gran-node wire format, see `protocol`).
 pub const ENCODING: &str = "x-gran-bincode";
+/// Bytes of MCAP framing allowed above [`crate::protocol::MAX_MESSAGE`] in one record.
+pub const RECORD_FRAMING: usize = 64 << 10;
 /// Uncompressed chunk size: what a killed recorder can lose at most, with `flush`.
 pub const CHUNK_BYTES: u64 = 1 << 20;
 
@@ -203,7 +205,11 @@ pub fn check_magic<R: Read>(mut r: R) -> Result<(), RecordError> {
 /// every complete chunk, then the error).
 pub fn read<R: Read>(r: R) -> impl Iterator<Item = Result<Recorded, RecordError>> {
     let mut checked = std::collections::HashSet::new();
-    mcap::io::MessageReader::new(r).filter_map(move |m| {
+    // No record may declare more than a wire message and its framing: a corrupt length
+    // is an error, never an allocation of what it declares.
+    let options = mcap::sans_io::LinearReaderOptions::default()
+        .with_record_length_limit(crate::protocol::MAX_MESSAGE + RECORD_FRAMING);
+    mcap::io::MessageReader::new_with_options(r, options).filter_map(move |m| {
         let m = match m {
             Ok(m) => m,
             Err(e) => return Some(Err(e.into())),

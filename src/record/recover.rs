@@ -5,13 +5,13 @@
 //! every readable message into a complete file.
 
 use super::{RecordError, Recorded, Recorder, read};
-use crate::protocol::keys::RunKey;
+use crate::protocol::ledger::{Ledger, Tally};
 use crate::protocol::stream::Audit;
-use crate::protocol::{self, Body};
+use crate::protocol::{Body, Header};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, Write};
 
-/// What one run's messages in a recording add up to.
+/// What one copy of a run in a recording adds up to.
 #[derive(Debug, Clone, Default)]
 pub struct RunInfo {
     /// Messages per kind name.
@@ -22,19 +22,34 @@ pub struct RunInfo {
     pub audit: Audit,
 }
 
+impl Tally for RunInfo {
+    fn audit(&self) -> &Audit {
+        &self.audit
+    }
+    fn audit_mut(&mut self) -> &mut Audit {
+        &mut self.audit
+    }
+    fn take(&mut self, h: &Header, _: &Body) {
+        *self.kinds.entry(h.kind.as_str()).or_default() += 1;
+        self.tau = Some(
+            self.tau
+                .map_or((h.tau, h.tau), |(a, z)| (a.min(h.tau), z.max(h.tau))),
+        );
+    }
+    fn set_lost(&mut self) {}
+}
+
 /// Summary of a recording.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct Info {
-    /// Per run.
-    pub runs: BTreeMap<RunKey, RunInfo>,
+    /// Every copy of every run, and the messages that are not valid wire messages.
+    pub ledger: Ledger<RunInfo>,
     /// Messages per key.
     pub channels: BTreeMap<String, u64>,
     /// Messages read.
     pub messages: u64,
     /// Payload bytes read.
     pub bytes: u64,
-    /// Messages that are not valid wire messages (counted, skipped).
-    pub rejected: u64,
     /// Why the scan stopped early, if it did (damaged or unfinished file).
     pub damage: Option<String>,
 }
@@ -44,22 +59,7 @@ impl Info {
         self.messages += 1;
         self.bytes += m.data.len() as u64;
         *self.channels.entry(m.key.clone()).or_default() += 1;
-        let (Some((rk, _)), Ok((h, b))) = (RunKey::parse_data(&m.key), protocol::decode(&m.data))
-        else {
-            if m.key.starts_with("gran/data/") {
-                self.rejected += 1;
-            }
-            return;
-        };
-        let run = self.runs.entry(rk).or_default();
-        *run.kinds.entry(h.kind.as_str()).or_default() += 1;
-        run.tau = Some(
-            run.tau
-                .map_or((h.tau, h.tau), |(a, z)| (a.min(h.tau), z.max(h.tau))),
-        );
-        if !matches!(b, Body::Status(_)) {
-            run.audit.add(&h, &b, &m.data);
-        }
+        self.ledger.admit(&m.key, &m.data);
     }
 }
 

@@ -28,13 +28,15 @@ struct Partial {
 /// Accumulates snapshot parts per run and yields finished scalar records.
 #[derive(Default)]
 pub struct Scalars {
-    open: HashMap<RunKey, Partial>,
+    /// Per copy of a run (run key and producer): two copies never mix their parts.
+    open: HashMap<(RunKey, u64), Partial>,
 }
 
 impl Scalars {
     /// Adds one snapshot message; returns the JSON text once the snapshot is whole.
     pub fn add(&mut self, rk: &RunKey, h: &Header, s: &Snapshot) -> Option<String> {
-        let p = self.open.entry(rk.clone()).or_default();
+        let copy = (rk.clone(), h.producer);
+        let p = self.open.entry(copy.clone()).or_default();
         if p.index != s.index || p.seen == 0 {
             *p = Partial {
                 index: s.index,
@@ -58,7 +60,7 @@ impl Scalars {
             "temperature": 0.5 * m2 * s.energy_scale, "a2": m4 / (2.0 * m2 * m2) - 1.0,
             "elastic": s.elastic == 1,
         });
-        self.open.remove(rk);
+        self.open.remove(&copy);
         Some(v.to_string())
     }
 }

@@ -61,14 +61,16 @@ impl<T: Tally> Ledger<T> {
     }
 
     /// One line per copy that is not simply the whole, used copy of its run: what a
-    /// listener prints at its end (the clean, used copies are summed up in one line).
-    pub fn lines(&self) -> Vec<String> {
+    /// listener prints at its end (the clean, used copies are summed up in one line);
+    /// `incomplete` is appended to the line of a used copy that is not whole.
+    pub fn lines(&self, incomplete: &str) -> Vec<String> {
         let v = self.verdicts();
         let mut lines: Vec<String> = v
             .iter()
             .filter(|c| !(c.used && c.complete && c.verdict == "complete"))
             .map(|c| match (c.used, c.producer.is_empty()) {
                 (_, true) => format!("run {}: {}", c.run, c.verdict),
+                (true, _) if !c.complete => format!("run {}: {}{incomplete}", c.run, c.verdict),
                 (true, _) => format!("run {}: {}", c.run, c.verdict),
                 (false, _) => format!(
                     "run {}: another copy (producer {}): {}; recorded, not analysed",
