@@ -15,6 +15,8 @@ mod procs;
 mod recordings;
 mod run_cli;
 mod security;
+mod trust;
+mod trust_bus;
 mod two_hosts;
 mod util;
 mod wire;

@@ -73,11 +73,16 @@ impl BusSink {
 
     /// A put returns once Zenoh has queued the message, not once it arrived: before the
     /// session may close, every `--wait-for` role must acknowledge the run's end.
+    /// A waited-for node that acknowledges and then ends at once (a listener whose
+    /// `--runs` this was the last of) may vanish before its acknowledgement is seen
+    /// here: the acknowledgements are looked at all the while, and a role fails the run
+    /// only if it stays away the rejoin time without having acknowledged.
     fn wait_for_acks(&self) -> anyhow::Result<()> {
         let Some(watch) = &self.watch else {
             return Ok(());
         };
-        let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        let started = std::time::Instant::now();
+        let mut away: Option<(String, std::time::Instant)> = None;
         loop {
             let acked = self.acked.lock().map(|a| a.clone()).unwrap_or_default();
             let waiting: Vec<String> = watch
@@ -88,14 +93,28 @@ impl BusSink {
             if waiting.is_empty() {
                 return Ok(());
             }
-            if let Err(gone) = watch.wait_back(&self.name()) {
-                anyhow::bail!(
-                    "the {gone} node went away before acknowledging the end of the run and \
-                     did not come back within {:.0} s",
-                    watch.rejoin().as_secs_f64()
-                );
+            match waiting.iter().find(|r| !watch.is_up(r)) {
+                Some(role) => {
+                    let (gone, since) = away.get_or_insert_with(|| {
+                        eprintln!(
+                            "gran-node: {}: the {role} node is unreachable before acknowledging \
+                             the end of the run; waiting up to {:.0} s for it",
+                            self.name(),
+                            watch.rejoin().as_secs_f64()
+                        );
+                        (role.clone(), std::time::Instant::now())
+                    });
+                    if since.elapsed() >= watch.rejoin() {
+                        anyhow::bail!(
+                            "the {gone} node went away before acknowledging the end of the run \
+                             and did not come back within {:.0} s",
+                            watch.rejoin().as_secs_f64()
+                        );
+                    }
+                }
+                None => away = None,
             }
-            if std::time::Instant::now() > end {
+            if started.elapsed() > std::time::Duration::from_secs(120) {
                 anyhow::bail!(
                     "no acknowledgement of the run's end from {} within 120 s",
                     waiting.join(", ")

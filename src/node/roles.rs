@@ -29,6 +29,13 @@ impl Watch {
             .unwrap_or_default()
     }
 
+    /// Whether `role` has a token up now.
+    pub fn is_up(&self, role: &str) -> bool {
+        self.up
+            .lock()
+            .is_ok_and(|m| m.get(role).is_some_and(|n| *n > 0))
+    }
+
     /// The first watched role with no token left, if any.
     pub fn gone(&self) -> Option<String> {
         let up = self.up.lock().ok()?;
