@@ -94,7 +94,10 @@ fn a_cells_body_declaring_a_huge_grid_is_an_error_not_a_panic() {
     let adm = l.admit("gran/data/evil/md/0/cells", &bytes);
     assert!(matches!(adm.outcome, Outcome::Rejected));
     let line = adm.line.expect("named");
-    assert!(line.contains("gran/data/evil/md/0/cells") && line.contains("grid"), "{line}");
+    assert!(
+        line.contains("gran/data/evil/md/0/cells") && line.contains("grid"),
+        "{line}"
+    );
 }
 
 #[test]
@@ -116,16 +119,27 @@ fn a_stray_run_end_counts_for_nothing_and_is_reported() {
         Outcome::Fresh { counted_end, .. } => assert!(!counted_end, "a stray end counted"),
         o => panic!("{o:?}"),
     }
-    assert!(an.groups().is_empty(), "a run without a start entered the analysis");
+    assert!(
+        an.groups().is_empty(),
+        "a run without a start entered the analysis"
+    );
     let v = an.ledger.verdicts();
     assert_eq!(v.len(), 1);
     assert!(v[0].verdict.contains("no run start"), "{:?}", v[0]);
-    assert!(v[0].verdict.contains(&format!("{} messages missing", 1u64 << 40)), "{:?}", v[0]);
+    assert!(
+        v[0].verdict
+            .contains(&format!("{} messages missing", 1u64 << 40)),
+        "{:?}",
+        v[0]
+    );
     // The real run, arriving after it, is the one analysed, and it counts.
     let real = demo_run(1);
     let mut counted = 0;
     for m in &real {
-        if let Outcome::Fresh { counted_end: true, .. } = an.add(&key(m), m).outcome {
+        if let Outcome::Fresh {
+            counted_end: true, ..
+        } = an.add(&key(m), m).outcome
+        {
             counted += 1;
         }
     }
@@ -145,13 +159,21 @@ fn two_copies_of_one_run_are_kept_apart_and_counted_once() {
         let v: serde_json::Value = serde_json::from_str(&summary_text(an)).expect("json");
         v["g_contact_hcs"].as_f64().expect("g")
     };
-    assert!((g(&both) / g(&alone) - 1.0).abs() < 1e-12, "{} vs {}", g(&both), g(&alone));
+    assert!(
+        (g(&both) / g(&alone) - 1.0).abs() < 1e-12,
+        "{} vs {}",
+        g(&both),
+        g(&alone)
+    );
     let v = both.ledger.verdicts();
     assert_eq!(v.len(), 2, "{v:?}");
     assert!(v[0].used && v[0].complete && v[0].producer == format!("{:016x}", 1));
     assert!(!v[1].used && v[1].complete, "{v:?}");
     assert!(
-        both.ledger.lines("").iter().any(|l| l.contains("another copy (producer 0000000000000002)")),
+        both.ledger
+            .lines("")
+            .iter()
+            .any(|l| l.contains("another copy (producer 0000000000000002)")),
         "{:?}",
         both.ledger.lines("")
     );
@@ -174,7 +196,7 @@ fn duplicates_of_a_sequence_number_are_dropped_and_said() {
     let twice: Vec<Vec<u8>> = a.iter().flat_map(|m| [m.clone(), m.clone()]).collect();
     let an = analyzed(&[&twice]);
     assert_eq!(summary_text(&an), summary_text(&analyzed(&[&a])));
-    let data = a.iter().filter(|m| key(m).split('/').last() != Some("status")).count();
+    let data = a.iter().filter(|m| !key(m).ends_with("/status")).count();
     let v = an.ledger.verdicts();
     assert_eq!(v.len(), 1);
     assert!(v[0].complete, "{v:?}");
@@ -205,7 +227,10 @@ fn run_starts_are_checked() {
         let adm = l.admit("gran/data/demo/md/0/run_start", &bytes);
         assert!(matches!(adm.outcome, Outcome::Rejected), "{what}");
         let line = adm.line.expect("named");
-        assert!(line.contains(what) || line.contains("float"), "{what}: {line}");
+        assert!(
+            line.contains(what) || line.contains("float"),
+            "{what}: {line}"
+        );
     }
 }
 
@@ -241,7 +266,12 @@ fn indices_off_the_wire_are_checked_against_the_run_start() {
         // Named once per producer and kind: only the first of them has a line.
         assert_eq!(adm.line.is_some(), seq == 1000);
     }
-    assert!(l.rejects.summary().expect("summary").contains("3 messages rejected (snapshot 3)"));
+    assert!(
+        l.rejects
+            .summary()
+            .expect("summary")
+            .contains("3 messages rejected (snapshot 3)")
+    );
 }
 
 #[test]
@@ -272,7 +302,10 @@ fn snapshots_waiting_for_a_run_start_are_bounded_in_bytes() {
         }
     }
     assert!(held <= HELD_BUDGET, "{held} bytes held");
-    assert!(held + data.len() > HELD_BUDGET, "rejected too early: {held}");
+    assert!(
+        held + data.len() > HELD_BUDGET,
+        "rejected too early: {held}"
+    );
     assert_eq!(an.ledger.rejects.total(), 40 - (held / data.len()) as u64);
 }
 
@@ -288,5 +321,8 @@ fn a_recording_with_a_huge_record_length_is_an_error_not_an_allocation() {
         Some(Err(e)) => e.to_string(),
         other => panic!("{other:?}"),
     };
-    assert!(e.to_lowercase().contains("length") || e.contains("limit"), "{e}");
+    assert!(
+        e.to_lowercase().contains("length") || e.contains("limit"),
+        "{e}"
+    );
 }

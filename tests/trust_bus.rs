@@ -50,13 +50,20 @@ fn recover_refuses_to_overwrite_its_input() {
     let link = dir.path().join("link.mcap");
     std::fs::hard_link(&f, &link).expect("link");
     for out in [&f, &link] {
-        let o = bin().args(["recover", s(&f), "-o", s(out)]).output().expect("recover");
+        let o = bin()
+            .args(["recover", s(&f), "-o", s(out)])
+            .output()
+            .expect("recover");
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains("is the input"), "{err}");
     }
-    assert_eq!(std::fs::read(&f).expect("read"), before, "the recording was touched");
+    assert_eq!(
+        std::fs::read(&f).expect("read"),
+        before,
+        "the recording was touched"
+    );
 }
 
 fn stray_end() -> Vec<u8> {
@@ -84,7 +91,15 @@ fn stray_end() -> Vec<u8> {
 /// `gran-node md --scene SCENE --wait-for analyze`, which must succeed.
 fn engine_ok(ep: &str, scene: &Path) {
     let o = bin()
-        .args(["md", "--connect", ep, "--scene", s(scene), "--wait-for", "analyze"])
+        .args([
+            "md",
+            "--connect",
+            ep,
+            "--scene",
+            s(scene),
+            "--wait-for",
+            "analyze",
+        ])
         .output()
         .expect("md");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -117,13 +132,28 @@ fn a_stray_run_end_and_a_second_copy_do_not_end_or_double_the_live_analysis() {
         .collect();
     assert_eq!(names.len(), 2, "written outside --out: {names:?}");
     assert!(!dir.path().join("summary.json").exists());
-    assert!(err.contains("rejected a bad key on gran/data/../../0/run_end"), "{err}");
+    assert!(
+        err.contains("rejected a bad key on gran/data/../../0/run_end"),
+        "{err}"
+    );
     assert!(err.contains("no run start seen"), "{err}");
-    assert_eq!(o.status.code(), Some(1), "stray messages are not a clean bus: {err}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "stray messages are not a clean bus: {err}"
+    );
     // (b) The same replica published twice into one live analyzer: two copies, the
     // second named, the numbers those of the run alone (today's bug doubled them).
     let out2 = dir.path().join("b");
-    let an = spawn(&["analyze", "--connect", &ep, "--idle", "5", "--out", s(&out2)]);
+    let an = spawn(&[
+        "analyze",
+        "--connect",
+        &ep,
+        "--idle",
+        "5",
+        "--out",
+        s(&out2),
+    ]);
     std::thread::sleep(Duration::from_millis(1500));
     engine_ok(&ep, &scene);
     engine_ok(&ep, &scene);
@@ -131,7 +161,11 @@ fn a_stray_run_end_and_a_second_copy_do_not_end_or_double_the_live_analysis() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("a second producer"), "{err}");
     assert!(err.contains("another copy (producer"), "{err}");
-    assert_eq!(o.status.code(), Some(0), "two whole copies are a clean bus: {err}");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "two whole copies are a clean bus: {err}"
+    );
     let a = std::fs::read_to_string(out.join("twice/md/summary.json")).expect("summary (a)");
     let b = std::fs::read_to_string(out2.join("twice/md/summary.json")).expect("summary (b)");
     assert_eq!(a, b, "the second copy changed the numbers");
@@ -141,9 +175,17 @@ fn a_stray_run_end_and_a_second_copy_do_not_end_or_double_the_live_analysis() {
 fn run_exits_3_for_a_collapse_and_1_for_a_failed_start_and_leaves_no_child() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("collapse");
-    let o = bin().args(["run", "nodes/collapse.toml", "--out", s(&out)]).output().expect("run");
+    let o = bin()
+        .args(["run", "nodes/collapse.toml", "--out", s(&out)])
+        .output()
+        .expect("run");
     let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(3), "{text}{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(text.contains("1 collapsed, 0 failed"), "{text}");
     // One run of three cannot start (its log file cannot be created): that run fails,
     // the others complete, the suite exits 1 and names it, and no child is left.
@@ -157,16 +199,35 @@ fn run_exits_3_for_a_collapse_and_1_for_a_failed_start_and_leaves_no_child() {
         .env("GRAN_TEST_MARKER", &marker)
         .output()
         .expect("run");
-    let (text, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let (text, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
     assert_eq!(o.status.code(), Some(1), "{text}{err}");
-    assert!(err.contains("run three/md/1 failed: could not start"), "{err}");
+    assert!(
+        err.contains("run three/md/1 failed: could not start"),
+        "{err}"
+    );
     let last = text.lines().last().unwrap_or("");
-    assert!(last.contains("2 completed, 0 collapsed, 1 failed"), "{text}");
-    assert!(started.elapsed() < Duration::from_secs(120), "it waited out the listeners");
+    assert!(
+        last.contains("2 completed, 0 collapsed, 1 failed"),
+        "{text}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(120),
+        "it waited out the listeners"
+    );
     let v = crate::procs::summary_of(&out.join("analysis"), "three/md");
-    assert_eq!((v["runs"].as_u64(), v["complete"].as_bool()), (Some(2), Some(true)), "{v}");
+    assert_eq!(
+        (v["runs"].as_u64(), v["complete"].as_bool()),
+        (Some(2), Some(true)),
+        "{v}"
+    );
     let html = std::fs::read_to_string(out.join("index.html")).expect("index.html");
-    assert!(html.contains("run three/md/1 failed: could not start"), "{html}");
+    assert!(
+        html.contains("run three/md/1 failed: could not start"),
+        "{html}"
+    );
     let left = processes_marked(&marker);
     assert!(left.is_empty(), "children outlived run: {left:?}");
 }

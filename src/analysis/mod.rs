@@ -44,7 +44,9 @@ impl Analyzer {
 }
 
 /// The (scene, engine) groups of a ledger and the copies that stand for their runs.
-pub fn groups(ledger: &Ledger<run::RunAnalysis>) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
+pub fn groups(
+    ledger: &Ledger<run::RunAnalysis>,
+) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
     let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
     for (rk, c) in ledger.chosen_all() {
         g.entry((rk.scene.to_string(), rk.engine.to_string()))

@@ -191,7 +191,12 @@ impl RunAnalysis {
     /// Bytes of snapshot data held: parts being joined, snapshots before the start.
     pub fn held_bytes(&self) -> usize {
         let parts: usize = self.parts.values().map(|(p, _)| p.len() * 32).sum();
-        parts + self.pending.iter().map(|(_, s)| s.data.len()).sum::<usize>()
+        parts
+            + self
+                .pending
+                .iter()
+                .map(|(_, s)| s.data.len())
+                .sum::<usize>()
     }
 
     /// The windows whose bounding snapshots both arrived.

@@ -43,13 +43,19 @@ pub struct Children {
 impl Children {
     /// Starts `gran-node ARGS` with stderr (and stdout unless captured) into `log`;
     /// returns its id among the children.
-    pub fn start(&mut self, args: &[&str], log: &Path, capture_stdout: bool) -> anyhow::Result<u32> {
+    pub fn start(
+        &mut self,
+        args: &[&str],
+        log: &Path,
+        capture_stdout: bool,
+    ) -> anyhow::Result<u32> {
         let exe = match &self.exe {
             Some(e) => e.clone(),
             None => self.exe.insert(exe()?).clone(),
         };
         let what = format!("gran-node {}", args.join(" "));
-        let err = File::create(log).with_context(|| format!("starting {what}: creating {}", log.display()))?;
+        let err = File::create(log)
+            .with_context(|| format!("starting {what}: creating {}", log.display()))?;
         let out = if capture_stdout {
             Stdio::piped()
         } else {
@@ -127,7 +133,8 @@ impl Children {
         self.live.iter().for_each(|(_, c)| interrupt(c));
         let end = Instant::now() + GRACE;
         while Instant::now() < end {
-            self.live.retain_mut(|(_, c)| !matches!(c.try_wait(), Ok(Some(_)) | Err(_)));
+            self.live
+                .retain_mut(|(_, c)| !matches!(c.try_wait(), Ok(Some(_)) | Err(_)));
             if self.live.is_empty() {
                 return;
             }

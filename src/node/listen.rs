@@ -74,7 +74,10 @@ pub fn acknowledge(session: &zenoh::Session, rk: &RunKey, role: &str, producer: 
         .allowed_destination(zenoh::sample::Locality::Remote)
         .congestion_control(zenoh::qos::CongestionControl::Block);
     if let Err(e) = put.wait() {
-        eprintln!("gran-node {role}: acknowledging the end of {}: {e}", rk.data(Kind::RunEnd));
+        eprintln!(
+            "gran-node {role}: acknowledging the end of {}: {e}",
+            rk.data(Kind::RunEnd)
+        );
     }
 }
 

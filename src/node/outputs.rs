@@ -6,12 +6,12 @@
 //! [`Table`] and the summary; and calling the figure renderer. Every write error names
 //! its file.
 
-use crate::analysis::groups;
-use crate::protocol::ledger::Ledger;
 use crate::analysis::collisions::{B_BINS, PHI_BINS};
+use crate::analysis::groups;
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::analysis::table::{Est, Table, WindowRow, table};
+use crate::protocol::ledger::Ledger;
 use anyhow::Context;
 use std::io::Write;
 use std::path::Path;
@@ -63,7 +63,10 @@ pub fn under(out: &Path, parts: &[&str]) -> anyhow::Result<std::path::PathBuf> {
             (Some(std::path::Component::Normal(n)), None) if n == std::ffi::OsStr::new(part) => {
                 p.push(part)
             }
-            _ => anyhow::bail!("refusing to write under {}: {part:?} is not a plain name", out.display()),
+            _ => anyhow::bail!(
+                "refusing to write under {}: {part:?} is not a plain name",
+                out.display()
+            ),
         }
     }
     Ok(p)

@@ -56,8 +56,10 @@ impl BusSink {
         self.queue.close();
         if let Some(w) = self.worker.take() {
             if w.join().is_err() {
-                self.error
-                    .get_or_insert(anyhow::anyhow!("{}: the publishing thread panicked", self.name()));
+                self.error.get_or_insert(anyhow::anyhow!(
+                    "{}: the publishing thread panicked",
+                    self.name()
+                ));
             }
         }
         if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {

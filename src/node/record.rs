@@ -67,6 +67,11 @@ impl Handler for Rec<'_> {
     type Tally = Audit;
 
     fn raw(&mut self, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
+        if bytes.len() > protocol::MAX_MESSAGE {
+            // No reader could read it back (records are limited to a wire message): it
+            // is counted and named as oversized by the ledger, not written.
+            return Ok(());
+        }
         let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
         let r = self.rec.write(key, bytes, now_ns(), publish);
         self.named(r)

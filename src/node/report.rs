@@ -142,26 +142,39 @@ fn problems(out: &mut String, analysis: &Path, failures: &[String]) {
         .filter(|c| c["used"] == false)
         .map(|c| {
             let s = |k: &str| c[k].as_str().unwrap_or("").to_string();
-            format!("run {} (producer {}): {}; recorded, not analysed", s("run"), s("producer"), s("verdict"))
+            format!(
+                "run {} (producer {}): {}; recorded, not analysed",
+                s("run"),
+                s("producer"),
+                s("verdict")
+            )
         })
         .collect();
     let rejected = v["rejected_total"].as_u64().unwrap_or(0);
     if failures.is_empty() && others.is_empty() && rejected == 0 {
         return;
     }
-    out.push_str("<h2>Failed runs, other copies, rejected messages</h2>\n<ul class=\"problems\">\n");
+    out.push_str(
+        "<h2>Failed runs, other copies, rejected messages</h2>\n<ul class=\"problems\">\n",
+    );
     for line in failures.iter().chain(&others) {
         let _ = writeln!(out, "<li>{}</li>", html(line));
     }
     if rejected > 0 {
-        let _ = writeln!(out, "<li>{rejected} messages rejected by the analyzer: {}</li>", html(&v["rejected"].to_string()));
+        let _ = writeln!(
+            out,
+            "<li>{rejected} messages rejected by the analyzer: {}</li>",
+            html(&v["rejected"].to_string())
+        );
     }
     out.push_str("</ul>\n");
 }
 
 /// Text made safe for HTML.
 fn html(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Writes `DIR/index.html` for the scenes of a run that took `wall` seconds, with the

@@ -130,7 +130,11 @@ fn suite(
         .local_addr()?
         .port();
     let ep = format!("tcp/127.0.0.1:{port}");
-    let router = kids.start(&["router", "--listen", &ep], &logs.join("router.log"), false)?;
+    let router = kids.start(
+        &["router", "--listen", &ep],
+        &logs.join("router.log"),
+        false,
+    )?;
     wait_port(port)?;
     let file = a.out.join("recording.mcap");
     let analysis = a.out.join("analysis");
@@ -150,8 +154,7 @@ fn suite(
     // Every engine that exited 0 was acknowledged by both listeners; a run that never
     // started (or died before its token) will never end for them: give them a moment
     // for what is in flight, then stop them rather than wait for runs that cannot come.
-    let all_done = fates.len() == jobs.len()
-        && fates.iter().all(|(_, f)| *f == RunFate::Completed);
+    let all_done = fates.len() == jobs.len() && fates.iter().all(|(_, f)| *f == RunFate::Completed);
     let patience = if all_done && !stop.requested() {
         Duration::from_secs(600)
     } else {
@@ -199,12 +202,17 @@ fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: boo
         })
         .collect();
     for (run, why) in incomplete {
-        if !fates.iter().any(|(r, f)| r == run && matches!(f, RunFate::Failed(_))) {
+        if !fates
+            .iter()
+            .any(|(r, f)| r == run && matches!(f, RunFate::Failed(_)))
+        {
             out.push(format!("run {run} is incomplete: {why}"));
         }
     }
     if !helpers_ok {
-        out.push("the recorder or the analyzer failed (see logs/record.log, logs/analyze.log)".into());
+        out.push(
+            "the recorder or the analyzer failed (see logs/record.log, logs/analyze.log)".into(),
+        );
     }
     out
 }
@@ -277,9 +285,15 @@ fn run_engines(
     let mut next = 0;
     while (next < jobs.len() && !stop.requested()) || !running.is_empty() {
         if stop.requested() {
-            running.iter().for_each(|(id, _)| kids.get(*id).into_iter().for_each(super::children::interrupt));
+            running.iter().for_each(|(id, _)| {
+                kids.get(*id)
+                    .into_iter()
+                    .for_each(super::children::interrupt)
+            });
         }
-        let dsmc_running = running.iter().any(|(_, j)| jobs[*j].scene.engine == EngineKind::Dsmc);
+        let dsmc_running = running
+            .iter()
+            .any(|(_, j)| jobs[*j].scene.engine == EngineKind::Dsmc);
         if let Some(j) = jobs.get(next).filter(|_| !stop.requested()) {
             let dsmc = j.scene.engine == EngineKind::Dsmc;
             let room = if dsmc {
@@ -348,7 +362,12 @@ fn name(j: &Job) -> String {
 }
 
 fn log_name(j: &Job) -> String {
-    format!("logs/{}-{}-{}.log", j.scene.name, j.scene.engine.as_str(), j.run)
+    format!(
+        "logs/{}-{}-{}.log",
+        j.scene.name,
+        j.scene.engine.as_str(),
+        j.run
+    )
 }
 
 fn start_engine(j: &Job, ep: &str, logs: &Path, kids: &mut Children) -> anyhow::Result<u32> {

@@ -297,7 +297,10 @@ impl Check for RunEnd {
         }
         finite("tc_fraction", &[self.tc_fraction])?;
         if !(0.0..=1.0).contains(&self.tc_fraction) {
-            return Err(format!("tc_fraction = {} is not in [0, 1]", self.tc_fraction));
+            return Err(format!(
+                "tc_fraction = {} is not in [0, 1]",
+                self.tc_fraction
+            ));
         }
         Ok(())
     }

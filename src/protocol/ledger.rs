@@ -104,8 +104,11 @@ impl Bounds {
             Body::Snapshot(s) => {
                 self.index("snapshot index", s.index)?;
                 self.same_particles(s.particles)?;
-                if s.parts > self.particles.max(1).min(MAX_PARTS) {
-                    return Err(format!("{} parts for {} particles", s.parts, self.particles));
+                if s.parts > self.particles.clamp(1, MAX_PARTS) {
+                    return Err(format!(
+                        "{} parts for {} particles",
+                        s.parts, self.particles
+                    ));
                 }
                 Ok(())
             }
@@ -192,12 +195,18 @@ impl Rejections {
     /// One line: "5 messages rejected (cells 2, run_start 3)", if any were.
     pub fn summary(&self) -> Option<String> {
         let n = self.total();
-        let kinds: Vec<String> = self.by_kind.iter().map(|(k, c)| format!("{k} {c}")).collect();
+        let kinds: Vec<String> = self
+            .by_kind
+            .iter()
+            .map(|(k, c)| format!("{k} {c}"))
+            .collect();
         (n > 0).then(|| format!("{n} messages rejected ({})", kinds.join(", ")))
     }
 }
 
 /// What became of one message.
+// The body is moved out once per message, never stored in bulk: no box needed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Outcome {
     /// Not on a data key (analysis results, acknowledgements): no business of the ledger.

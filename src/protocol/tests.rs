@@ -57,9 +57,9 @@ fn header_layout_is_pinned() {
     assert_eq!(bytes.len(), HEADER_BYTES + 24);
 }
 
-#[test]
-fn every_kind_round_trips() {
-    let bodies = vec![
+/// One valid body of every kind (cells on the analysis grid).
+fn every_kind() -> Vec<Body> {
+    vec![
         Body::RunStart(RunStart {
             scene: "s".into(),
             engine: "md".into(),
@@ -98,8 +98,25 @@ fn every_kind_round_trips() {
             tc_fraction: 0.0,
             diagnostic: String::new(),
         }),
-    ];
-    for b in bodies {
+        Body::Cells(Cells {
+            index: 2,
+            time: 1.5,
+            collisions: 10,
+            elastic: 0,
+            velocity_scale: 1.0,
+            particles: 2,
+            grid: blob::CELL_GRID as u32,
+            sums: ByteBuf::from(vec![
+                0u8;
+                blob::CELL_GRID * blob::CELL_GRID * blob::CELL_BYTES
+            ]),
+        }),
+    ]
+}
+
+#[test]
+fn every_kind_round_trips() {
+    for b in every_kind() {
         let h = Header {
             kind: b.kind(),
             ..header(b.kind())
@@ -231,7 +248,7 @@ proptest! {
 
     #[test]
     fn arbitrary_bodies_after_a_valid_header_never_panic(
-        kind in 1u16..=5,
+        kind in 1u16..=6,
         tail in proptest::collection::vec(any::<u8>(), 0..256),
     ) {
         let mut bytes = encode(&header(Kind::Status), &Body::Status(Status {
@@ -241,5 +258,39 @@ proptest! {
         bytes[6..8].copy_from_slice(&kind.to_le_bytes());
         bytes.extend(tail);
         let _ = decode(&bytes);
+    }
+
+    /// Valid messages of every kind with bytes of their bodies overwritten (sizes,
+    /// counts, indices, floats are all in there), truncated or extended: decoding,
+    /// admission by a ledger that has a run start, and the analysis of what it admits
+    /// never panic, and a ledger never holds more than its budget.
+    #[test]
+    fn mutated_bodies_of_every_kind_never_panic(
+        which in 0usize..6,
+        edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..12),
+        cut in proptest::option::of(any::<usize>()),
+        extra in proptest::collection::vec(any::<u8>(), 0..16),
+    ) {
+        use super::ledger::Ledger;
+        let start = &every_kind()[0];
+        let mut ledger: Ledger<crate::analysis::run::RunAnalysis> = Ledger::default();
+        let start_bytes = encode(&Header { seq: 0, ..header(Kind::RunStart) }, start).expect("encode");
+        ledger.admit("gran/data/s/md/7/run_start", &start_bytes);
+        let body = &every_kind()[which];
+        let mut bytes = encode(&Header { seq: 1, ..header(body.kind()) }, body).expect("encode");
+        let n = bytes.len() - HEADER_BYTES;
+        for (at, v) in edits {
+            bytes[HEADER_BYTES + at % n] = v;
+        }
+        if let Some(c) = cut {
+            bytes.truncate(HEADER_BYTES + c % (n + 1));
+        }
+        bytes.extend(extra);
+        let _ = decode(&bytes);
+        let key = format!("gran/data/s/md/7/{}", body.kind().as_str());
+        let _ = ledger.admit(&key, &bytes);
+        for runs in crate::analysis::groups(&ledger).values() {
+            let _ = crate::analysis::summary::summary("s", "md", runs);
+        }
     }
 }

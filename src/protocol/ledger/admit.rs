@@ -164,7 +164,11 @@ fn another_copy(rk: &RunKey, first: u64, new: u64) -> String {
 }
 
 /// Decodes `bytes` and matches the header to the key it came on.
-fn decode(bytes: &[u8], rk: &RunKey, key_kind: Kind) -> Result<(Header, Body), (u64, String, String)> {
+fn decode(
+    bytes: &[u8],
+    rk: &RunKey,
+    key_kind: Kind,
+) -> Result<(Header, Body), (u64, String, String)> {
     let producer = protocol::decode_header(bytes).map_or(0, |h| h.producer);
     let kind = |k: Kind| k.as_str().to_string();
     let (h, b) = protocol::decode(bytes).map_err(|e| {

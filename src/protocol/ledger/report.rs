@@ -91,7 +91,10 @@ impl<T: Tally> Ledger<T> {
     pub fn all_clean(&self) -> bool {
         self.lost_unseen.is_empty()
             && self.rejects.total() == 0
-            && self.runs.keys().all(|rk| self.chosen(rk).is_some_and(|c| c.clean()))
+            && self
+                .runs
+                .keys()
+                .all(|rk| self.chosen(rk).is_some_and(|c| c.clean()))
     }
 
     /// The verdicts and rejection counts as JSON (`verdicts.json` of an analysis).
