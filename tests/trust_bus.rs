@@ -231,3 +231,34 @@ fn run_exits_3_for_a_collapse_and_1_for_a_failed_start_and_leaves_no_child() {
     let left = processes_marked(&marker);
     assert!(left.is_empty(), "children outlived run: {left:?}");
 }
+
+#[test]
+fn a_recorder_of_one_scene_declares_no_other_scene_lost() {
+    let (_router, ep) = router();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("a.mcap");
+    let rec = crate::procs::recorder(&ep, s(&file), &["--key", "gran/data/a/**", "--idle", "7"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    // One message under its key starts its idle clock.
+    client(&ep)
+        .put("gran/data/a/md/0/status", vec![0u8; 4])
+        .wait()
+        .expect("put");
+    // A run of another scene starts and ends (its liveliness token with it).
+    let scene = demo_scene(dir.path(), "b", 1);
+    let o = bin()
+        .args(["md", "--connect", &ep, "--scene", s(&scene)])
+        .output()
+        .expect("md");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = finish(rec, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !err.contains("b/md/0"),
+        "declared a run it never subscribed to: {err}"
+    );
+    assert!(
+        err.contains("rejected a short message on gran/data/a/md/0/status"),
+        "{err}"
+    );
+}

@@ -208,20 +208,27 @@ fn a_router_restarted_mid_run_is_rejoined_and_any_loss_is_reported() {
     assert!(!re.contains("engine is gone"), "{re}");
     // ... and the recorder's verdict is the file's, loss or not.
     match audit.verdict() {
-        Ok(()) => {
-            assert!(rec_out.status.success(), "{re}");
-            assert!(an_out.status.success(), "{ae}");
-        }
+        Ok(()) => assert!(rec_out.status.success(), "{re}"),
         Err(e) => {
-            eprintln!("lost in the restart: {e}");
+            eprintln!("the recorder lost in the restart: {e}");
             assert_eq!(rec_out.status.code(), Some(1), "{re}");
             assert!(
                 re.contains(&format!("run restart/md/0: {e}")),
                 "{re}\nfile: {e}"
             );
-            assert!(!an_out.status.success(), "the analyzer hid the loss: {ae}");
-            let summary = crate::procs::summary_of(&analysis, "restart/md");
-            assert_eq!(summary["complete"], false, "{summary}");
         }
+    }
+    // The analyzer is another session: the router forwards each its own copy, so what
+    // one lost in the restart the other may have got. Its verdict must be its own:
+    // exit 0 exactly when its summary says complete, and a loss named on stderr.
+    let summary = crate::procs::summary_of(&analysis, "restart/md");
+    let complete = summary["complete"] == true;
+    assert_eq!(an_out.status.success(), complete, "{ae}\n{summary}");
+    if !complete {
+        eprintln!("the analyzer lost in the restart: {}", summary["missing"]);
+        assert!(
+            ae.contains("run restart/md/0: "),
+            "the analyzer hid the loss: {ae}"
+        );
     }
 }
