@@ -5,7 +5,8 @@
 //! Block (nothing is dropped; a slow subscriber slows the publisher), status uses Drop.
 //! Discovery never depends on multicast scouting (always off): by default every node
 //! is a client of the router at [`DEFAULT_ROUTER`], and nodes listen on loopback only
-//! unless told otherwise.
+//! unless told otherwise, with or without a `--config` (one that names no listen
+//! endpoints gets loopback, never Zenoh's every-interface default).
 
 use crate::protocol::Kind;
 use anyhow::bail;
@@ -67,7 +68,13 @@ impl TransportArgs {
         };
         set(&mut c, "mode", &format!("{name:?}"))?;
         set(&mut c, "scouting/multicast/enabled", "false")?;
-        let (listen, connect) = self.endpoints(mode);
+        let (mut listen, connect) = self.endpoints(mode);
+        // Secure by default: a config that names no listen endpoints must not get
+        // Zenoh's own default (a router on tcp/[::]:7447, every interface).
+        if listen.is_empty() && self.config.is_some() && lists_no_listen(&c) {
+            listen = self.default_listen(mode);
+            set(&mut c, "listen/endpoints", &json_list(&listen))?;
+        }
         if !listen.is_empty() || self.config.is_none() {
             set(&mut c, "listen/endpoints", &json_list(&listen))?;
         }
@@ -88,6 +95,15 @@ impl TransportArgs {
             "60000000",
         )?;
         Ok(c)
+    }
+
+    /// Where a node listens when nothing names an endpoint: a router on loopback at the
+    /// default router address, every other node nowhere.
+    fn default_listen(&self, mode: Mode) -> Vec<String> {
+        match mode {
+            Mode::Router => vec![DEFAULT_ROUTER.into()],
+            Mode::Peer | Mode::Client => vec![],
+        }
     }
 
     /// Listen and connect endpoints after defaults: a router listens on the default
@@ -164,6 +180,12 @@ fn answers(endpoint: &str) -> bool {
     addrs
         .into_iter()
         .any(|a| TcpStream::connect_timeout(&a, Duration::from_secs(1)).is_ok())
+}
+
+/// Whether a loaded config leaves `listen/endpoints` at Zenoh's default.
+fn lists_no_listen(c: &zenoh::Config) -> bool {
+    let key = "listen/endpoints";
+    c.get_json(key).ok() == zenoh::Config::default().get_json(key).ok()
 }
 
 fn set(c: &mut zenoh::Config, key: &str, value: &str) -> anyhow::Result<()> {

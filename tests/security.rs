@@ -319,44 +319,84 @@ fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line()
     }
 }
 
-#[test]
-fn by_default_a_router_listens_on_loopback_only() {
-    // A network namespace of its own: the default port 7447 is free there, and the
-    // namespace has an interface besides loopback that the router must not use.
-    let ns = format!("gn-lo-{}", std::process::id() % 100_000);
-    ip(&["netns", "add", &ns]);
-    struct Del(String);
-    impl Drop for Del {
-        fn drop(&mut self) {
-            let _ = Command::new("ip").args(["netns", "del", &self.0]).output();
-        }
+/// A network namespace of its own, deleted on drop: the default port 7447 is free
+/// there, and it has an interface besides loopback (10.78.0.1) that a router must not use.
+struct Netns(String);
+
+impl Drop for Netns {
+    fn drop(&mut self) {
+        let _ = Command::new("ip").args(["netns", "del", &self.0]).output();
     }
-    let _del = Del(ns.clone());
-    ip(&["-n", &ns, "link", "set", "lo", "up"]);
-    ip(&[
-        "-n", &ns, "link", "add", "gn-v0", "type", "veth", "peer", "name", "gn-v1",
-    ]);
-    ip(&["-n", &ns, "addr", "add", "10.78.0.1/24", "dev", "gn-v0"]);
-    ip(&["-n", &ns, "link", "set", "gn-v0", "up"]);
-    ip(&["-n", &ns, "link", "set", "gn-v1", "up"]);
-    let mut child = Proc(
-        Command::new("ip")
-            .args([
-                "netns",
-                "exec",
-                &ns,
-                env!("CARGO_BIN_EXE_gran-node"),
-                "router",
-            ])
+}
+
+impl Netns {
+    fn new(tag: &str) -> Self {
+        let ns = format!("gn-{tag}-{}", std::process::id() % 100_000);
+        ip(&["netns", "add", &ns]);
+        let me = Self(ns.clone());
+        let (a, b) = (format!("{tag}0"), format!("{tag}1"));
+        ip(&["-n", &ns, "link", "set", "lo", "up"]);
+        ip(&[
+            "-n", &ns, "link", "add", &a, "type", "veth", "peer", "name", &b,
+        ]);
+        ip(&["-n", &ns, "addr", "add", "10.78.0.1/24", "dev", &a]);
+        ip(&["-n", &ns, "link", "set", &a, "up"]);
+        ip(&["-n", &ns, "link", "set", &b, "up"]);
+        me
+    }
+
+    /// `gran-node ARGS` inside the namespace.
+    fn spawn(&self, args: &[&str]) -> Proc {
+        let child = Command::new("ip")
+            .args(["netns", "exec", &self.0, env!("CARGO_BIN_EXE_gran-node")])
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .expect("router"),
-    );
+            .expect("spawn in the namespace");
+        Proc(child)
+    }
+}
+
+#[test]
+fn by_default_a_router_listens_on_loopback_only() {
+    let ns = Netns::new("lo");
+    let mut child = ns.spawn(&["router"]);
     let line = first_line(&mut child);
     assert!(
         line.contains("listening on tcp/127.0.0.1:7447") && !line.contains("10.78.0.1"),
         "{line}"
     );
     assert_eq!(line.matches("tcp/").count(), 1, "{line}");
+}
+
+#[test]
+fn a_router_whose_config_names_no_listen_endpoint_is_not_reachable_on_another_interface() {
+    // Zenoh's own default for a router is tcp/[::]:7447, every interface: a config
+    // without `listen` must not get it.
+    let ns = Netns::new("cf");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cfg = dir.path().join("router-no-listen.json5");
+    std::fs::write(&cfg, "{ mode: \"router\" }\n").expect("config");
+    let mut router = ns.spawn(&["router", "--config", cfg.to_str().expect("utf-8")]);
+    let line = first_line(&mut router);
+    assert!(line.contains("listening on tcp/127.0.0.1:7447"), "{line}");
+    assert_eq!(line.matches("tcp/").count(), 1, "{line}");
+    // From the namespace itself, through the second interface's address: refused.
+    let demo = repo("recordings/demo.mcap");
+    let replay = |ep: &str| {
+        let demo = demo.to_str().expect("utf-8");
+        finish(
+            ns.spawn(&["replay", demo, "--connect", ep]),
+            Duration::from_secs(30),
+        )
+    };
+    let o = replay("tcp/10.78.0.1:7447");
+    let e = err(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("tcp/10.78.0.1:7447"), "{e}");
+    // Through loopback, the same router answers.
+    let o = replay("tcp/127.0.0.1:7447");
+    assert!(o.status.success(), "{}", err(&o));
+    drop(dir);
 }

@@ -9,6 +9,7 @@ mod cli;
 mod config_files;
 mod dsmc_physics;
 mod engine_faults;
+mod harden;
 mod hostile;
 mod load;
 mod md_physics;

@@ -91,6 +91,11 @@ pub trait Handler {
     }
     /// An admitted message.
     fn fresh(&mut self, run: &RunKey, h: &Header, b: &Body) -> anyhow::Result<()>;
+    /// Before a run end is acknowledged: make everything received so far durable (an
+    /// engine takes the acknowledgement as "stored", and may exit).
+    fn durable(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
     /// A run key counted as ended (its run end, or its engine gone).
     fn ended(&mut self, _ledger: &Ledger<Self::Tally>) -> anyhow::Result<()> {
         Ok(())
@@ -170,6 +175,7 @@ pub fn drive<H: Handler>(
             }
             h.fresh(&run, &header, &body)?;
             if header.kind == Kind::RunEnd {
+                h.durable()?;
                 acknowledge(session, &run, o.role, header.producer);
             }
             if counted {

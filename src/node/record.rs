@@ -2,8 +2,9 @@
 //!
 //! Owns: the recorder process. It subscribes (lossless FIFO: a slow disk slows the
 //! publishers rather than dropping data), writes every sample unchanged, flushes the
-//! open chunk every second (a killed recorder loses at most that second), and at the
-//! end reports per run whether every message arrived. It listens through the driver of
+//! open chunk every second (a killed recorder loses at most that second) and before it
+//! acknowledges a run end (closed chunk, `sync_data`: acknowledged means durable), and
+//! at the end reports per run whether every message arrived. It listens through the driver of
 //! [`super::listen`]: the same admission, run identity and stop rules as the analyzer;
 //! every sample is written before it is judged, so nothing is lost.
 
@@ -51,6 +52,8 @@ fn now_ns() -> u64 {
 /// The recorder's side of the listening driver: every sample into the file.
 struct Rec<'a> {
     rec: Recorder<BufWriter<std::fs::File>>,
+    /// The same open file, to `sync_data` it.
+    sync: std::fs::File,
     path: &'a std::path::Path,
     scalars: crate::record::scalars::Scalars,
     last_tau: BTreeMap<RunKey, f64>,
@@ -102,6 +105,19 @@ impl Handler for Rec<'_> {
         }
     }
 
+    /// Acknowledged means durable: the open chunk is closed and the file synced to disk
+    /// before a run end is acknowledged, so a recorder killed right after loses nothing
+    /// of that run.
+    fn durable(&mut self) -> anyhow::Result<()> {
+        let r = self.rec.flush();
+        self.named(r)?;
+        self.sync
+            .sync_data()
+            .with_context(|| format!("syncing {}", self.path.display()))?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
     fn lost(&mut self, ledger: &Ledger<Audit>, rk: &RunKey) -> anyhow::Result<()> {
         let (snapshots, batches) = ledger
             .chosen(rk)
@@ -137,6 +153,9 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     let file = std::fs::File::create(&a.output)
         .with_context(|| format!("cannot create {}", a.output.display()))?;
     let meta = BTreeMap::from([("key".to_string(), a.key.clone())]);
+    let sync = file
+        .try_clone()
+        .with_context(|| format!("opening {}", a.output.display()))?;
     let rec = Recorder::new(BufWriter::new(file), &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
     eprintln!(
@@ -146,6 +165,7 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     );
     let mut h = Rec {
         rec,
+        sync,
         path: &a.output,
         scalars: Default::default(),
         last_tau: BTreeMap::new(),
