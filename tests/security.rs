@@ -57,7 +57,7 @@ impl Certs {
         let mut r = self.spawn(&[
             "router",
             "--config",
-            &config("router-tls"),
+            &certs_config(self, "router"),
             "--listen",
             &format!("tls/127.0.0.1:{port}"),
         ]);
@@ -68,24 +68,27 @@ impl Certs {
 
     /// A session logged in as `role` (engine, analyzer, recorder) with its shipped config.
     fn session(&self, role: &str, ep: &str) -> zenoh::Session {
-        let mut c = zenoh::Config::from_file(config(&format!("{role}-tls"))).expect("config");
-        let ca = self.path().join("certs/ca.pem");
-        c.insert_json5(
-            "transport/link/tls/root_ca_certificate",
-            &format!("{:?}", ca.to_str().expect("utf-8")),
-        )
-        .expect("ca");
+        let mut c = zenoh::Config::from_file(certs_config(self, role)).expect("config");
         c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
             .expect("connect");
         zenoh::open(c).wait().expect("log in")
     }
 }
 
-fn config(name: &str) -> String {
-    repo(&format!("nodes/zenoh/{name}.json5"))
-        .to_str()
-        .expect("utf-8")
-        .to_string()
+/// The config `make-certs.sh` wrote for `role` (its random password filled in).
+fn certs_config(certs: &Certs, role: &str) -> String {
+    let p = certs.path().join(format!("certs/{role}-tls.json5"));
+    p.to_str().expect("utf-8").to_string()
+}
+
+/// The password `make-certs.sh` gave `role` (from its users.txt).
+fn password(certs: &Certs, role: &str) -> String {
+    let users = std::fs::read_to_string(certs.path().join("certs/users.txt")).expect("users");
+    let line = users
+        .lines()
+        .find(|l| l.starts_with(&format!("{role}:")))
+        .expect("role in users.txt");
+    line[role.len() + 1..].to_string()
 }
 
 /// The first line a node prints on stdout (a router prints where it listens once up).
@@ -108,9 +111,9 @@ fn a_tls_router_with_logins_and_access_rules_carries_a_whole_run() {
     let out = certs.path().join("analysis");
     let (file_s, out_s) = (file.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
     let (rc, ac, ec) = (
-        config("recorder-tls"),
-        config("analyzer-tls"),
-        config("engine-tls"),
+        certs_config(&certs, "recorder"),
+        certs_config(&certs, "analyzer"),
+        certs_config(&certs, "engine"),
     );
     let rec = certs.spawn(&[
         "record",
@@ -264,13 +267,13 @@ fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line()
     let certs = Certs::new();
     let (_router, ep) = certs.router();
     let write = |name: &str, from: &str, to: &str| -> PathBuf {
-        let text = std::fs::read_to_string(config("analyzer-tls")).expect("config");
+        let text = std::fs::read_to_string(certs_config(&certs, "analyzer")).expect("config");
         assert!(text.contains(from), "{from}");
         let p = certs.path().join(name);
         std::fs::write(&p, text.replace(from, to)).expect("write");
         p
     };
-    let wrong_password = write("wrong.json5", "analyzer-secret-change-me", "guess");
+    let wrong_password = write("wrong.json5", &password(&certs, "analyzer"), "guess");
     let other = certs.path().join("other");
     std::fs::create_dir(&other).expect("mkdir");
     let made = Command::new("sh")
@@ -280,13 +283,22 @@ fn wrong_credentials_a_foreign_authority_and_plain_tcp_are_refused_in_one_line()
         .output()
         .expect("sh");
     assert!(made.status.success());
-    let foreign_ca = write("foreign.json5", "certs/ca.pem", "other/certs/ca.pem");
+    let ca = certs.path().join("certs/ca.pem");
+    let other_ca = certs.path().join("other/certs/ca.pem");
+    let (ca, other_ca) = (
+        ca.to_str().expect("utf-8"),
+        other_ca.to_str().expect("utf-8"),
+    );
+    let foreign_ca = write("foreign.json5", ca, other_ca);
     let port = ep.rsplit(':').next().expect("port");
     let plain = format!("tcp/127.0.0.1:{port}");
     for (cfg, endpoint) in [
         (wrong_password.clone(), ep.as_str()),
         (foreign_ca.clone(), ep.as_str()),
-        (PathBuf::from(config("analyzer-tls")), plain.as_str()),
+        (
+            PathBuf::from(certs_config(&certs, "analyzer")),
+            plain.as_str(),
+        ),
     ] {
         let start = Instant::now();
         let out_dir = certs.path().join("never");
@@ -399,4 +411,73 @@ fn a_router_whose_config_names_no_listen_endpoint_is_not_reachable_on_another_in
     let o = replay("tcp/127.0.0.1:7447");
     assert!(o.status.success(), "{}", err(&o));
     drop(dir);
+}
+
+#[test]
+fn each_login_may_declare_presence_only_as_its_own_role() {
+    // Engines on gran/alive/md|dsmc/**, the analyzer on gran/alive/analyze/**, the
+    // recorder on gran/alive/record/**; everyone may watch gran/alive/**. An analyzer
+    // must not pose as a recorder (an engine waiting for `record` would take it for one).
+    let certs = Certs::new();
+    let (_router, ep) = certs.router();
+    let watcher = certs.session("engine", &ep);
+    let seen = watcher
+        .liveliness()
+        .declare_subscriber("gran/alive/**")
+        .wait()
+        .expect("watch");
+    std::thread::sleep(Duration::from_millis(300));
+    let cases = [
+        ("analyzer", "gran/alive/record/pose", false),
+        ("analyzer", "gran/alive/md/pose", false),
+        ("recorder", "gran/alive/analyze/pose", false),
+        ("engine", "gran/alive/record/pose2", false),
+        ("analyzer", "gran/alive/analyze/a-1", true),
+        ("recorder", "gran/alive/record/r-1", true),
+        ("engine", "gran/alive/dsmc/s-0-1", true),
+    ];
+    for (role, key, allowed) in cases {
+        let s = certs.session(role, &ep);
+        let _t = s.liveliness().declare_token(key).wait().expect("token");
+        // A denied token is never seen; an allowed one is, within a second.
+        let got = seen
+            .recv_timeout(Duration::from_millis(1500))
+            .expect("channel");
+        let got = got.map(|x| x.key_expr().as_str().to_string());
+        if allowed {
+            assert_eq!(got.as_deref(), Some(key), "{role} on {key}");
+        } else {
+            assert!(got.is_none(), "{role} declared {key}: {got:?}");
+        }
+        s.close().wait().ok();
+        // Drain the token's end.
+        while let Ok(Some(_)) = seen.recv_timeout(Duration::from_millis(300)) {}
+    }
+}
+
+#[test]
+fn make_certs_writes_random_passwords_readable_by_the_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let (a, b) = (Certs::new(), Certs::new());
+    for role in ["engine", "analyzer", "recorder"] {
+        let (pa, pb) = (password(&a, role), password(&b, role));
+        assert_eq!(pa.len(), 32, "{pa}");
+        assert_ne!(pa, pb, "{role}: the same password twice");
+        assert!(!pa.contains("change-me"));
+        let cfg = std::fs::read_to_string(certs_config(&a, role)).expect("config");
+        assert!(cfg.contains(&pa), "{role}'s config lacks its password");
+    }
+    for f in [
+        "ca.key",
+        "router.key",
+        "users.txt",
+        "engine-tls.json5",
+        "router-tls.json5",
+    ] {
+        let mode = std::fs::metadata(a.path().join("certs").join(f))
+            .expect("file")
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o077, 0, "{f} is readable by others: {mode:o}");
+    }
 }
