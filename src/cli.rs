@@ -6,7 +6,6 @@
 
 use crate::node;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// gran-node: freely cooling granular gases by event-driven MD, testing kinetic theory.
@@ -70,21 +69,10 @@ pub enum Command {
     Recover(node::files::RecoverArgs),
 }
 
-/// Arguments shared by the nodes that read a scene.
-#[derive(Debug, clap::Args)]
-pub struct SceneArgs {
-    /// Scene or suite file (TOML).
-    #[arg(long, short = 's', value_name = "FILE")]
-    pub scene: PathBuf,
-    /// Run only replica K (0-based; its seed is derived from the scene seed and K).
-    #[arg(long, value_name = "K")]
-    pub run: Option<u32>,
-}
-
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    init_log();
+    crate::bus::init_log();
     let result = match cli.command {
         Command::Run(a) => node::run::main(&a),
         Command::Md(a) => node::md::main(&a),
@@ -103,16 +91,5 @@ pub fn main() -> ExitCode {
             eprintln!("gran-node: {e:#}");
             ExitCode::from(node::exit_code(&e))
         }
-    }
-}
-
-/// Zenoh's own log, on stderr (stdout carries results), when `RUST_LOG` asks for it,
-/// e.g. `RUST_LOG=zenoh=warn`.
-fn init_log() {
-    if let Ok(filter) = tracing_subscriber::EnvFilter::try_from_default_env() {
-        tracing_subscriber::fmt()
-            .with_env_filter(filter)
-            .with_writer(std::io::stderr)
-            .init();
     }
 }

@@ -7,7 +7,7 @@
 //! ```text
 //! nodes/*.toml ─▶ config ┄┄▶ engine::{md,dsmc} ─(Observer)─▶ protocol::stream ─▶ node
 //!                                                              (wire messages)   │
-//!     transport (Zenoh) / record (MCAP) ◀────────────────────────────────────────┘
+//!           bus (Zenoh) / record (MCAP) ◀────────────────────────────────────────┘
 //!                 │
 //!                 ▼
 //!             analysis ─▶ figures, CSV, summary.json      theory: reference values
@@ -18,13 +18,15 @@
 //!   nothing of files or transport.
 //! - [`theory`] holds kinetic-theory reference values as pure functions.
 //! - [`protocol`] is the versioned wire format, the key layout and the run stream.
-//! - [`transport`] is everything Zenoh; [`record`] writes and reads MCAP recordings.
+//! - [`bus`] is everything Zenoh (sessions, publishers, listeners, liveliness);
+//!   [`record`] writes and reads MCAP recordings.
 //! - [`analysis`] turns wire messages into the paper's observables; [`figures`] draws
 //!   them.
 //! - [`cli`] is the clap front end; [`node`] wires config, engines, bus and outputs.
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod bus;
 pub mod cli;
 pub mod config;
 pub mod engine;
@@ -33,4 +35,3 @@ pub mod node;
 pub mod protocol;
 pub mod record;
 pub mod theory;
-pub mod transport;

@@ -111,7 +111,7 @@ fn small_hcs_run(full_every: u32) -> Vec<Vec<u8>> {
     let scene = gran_node::config::load_scenes(crate::util::repo("nodes/small-hcs.toml"))
         .expect("scene")
         .remove(0);
-    let start = gran_node::node::publish::run_start(&scene, "md", 0);
+    let start = gran_node::bus::publish::run_start(&scene, "md", 0);
     let mut msgs = Messages(vec![]);
     let mut stream = RunStream::new(&mut msgs, &start, 1)
         .expect("stream")

@@ -289,7 +289,7 @@ fn now_ns() -> u64 {
 fn acknowledge(session: &zenoh::Session, key: &str, role: &str, producer: u64) {
     let (rk, _) = RunKey::parse_data(key).expect("a data key");
     let (s, r) = (session.clone(), role.to_string());
-    std::thread::spawn(move || gran_node::node::listen::acknowledge(&s, &rk, &r, producer));
+    std::thread::spawn(move || gran_node::bus::listen::acknowledge(&s, &rk, &r, producer));
 }
 
 /// A listener hears other sessions only. The recorder subscribes to `gran/**` and
@@ -302,7 +302,7 @@ fn a_listener_never_hears_its_own_acknowledgements() {
     use zenoh::Wait;
     let (_router, ep) = router();
     let (me, other) = (client(&ep), client(&ep));
-    let listener = gran_node::node::listen::listen(&me, "gran/**", "record").expect("listen");
+    let listener = gran_node::bus::listen::listen(&me, "gran/**", "record").expect("listen");
     std::thread::sleep(Duration::from_millis(300));
     let acker = me.clone();
     let (tx, rx) = std::sync::mpsc::channel();
@@ -310,7 +310,7 @@ fn a_listener_never_hears_its_own_acknowledgements() {
         for run in 0..40 {
             let key = format!("gran/data/self-test/md/{run}/run_end");
             let (rk, _) = RunKey::parse_data(&key).expect("a data key");
-            gran_node::node::listen::acknowledge(&acker, &rk, "record", 7);
+            gran_node::bus::listen::acknowledge(&acker, &rk, "record", 7);
         }
         let _ = tx.send(());
     });

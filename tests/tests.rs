@@ -11,6 +11,7 @@ mod dsmc_physics;
 mod engine_faults;
 mod harden;
 mod hostile;
+mod layers;
 mod load;
 mod md_physics;
 mod procs;

@@ -22,12 +22,19 @@ impl Sink for &mut Messages {
 
 /// The messages of run 0 of `nodes/demo.toml` (N = 1000, tau 20) from producer `p`.
 pub fn demo_run(producer: u64) -> Vec<Vec<u8>> {
+    demo_run_with(producer, 1)
+}
+
+/// The same, with full dumps every `full_every` snapshots (cells messages between).
+pub fn demo_run_with(producer: u64, full_every: u32) -> Vec<Vec<u8>> {
     let scene = gran_node::config::load_scenes(crate::util::repo("nodes/demo.toml"))
         .expect("scene")
         .remove(0);
-    let start = gran_node::node::publish::run_start(&scene, "md", 0);
+    let start = gran_node::bus::publish::run_start(&scene, "md", 0);
     let mut msgs = Messages(vec![]);
-    let mut stream = RunStream::new(&mut msgs, &start, producer).expect("stream");
+    let mut stream = RunStream::new(&mut msgs, &start, producer)
+        .expect("stream")
+        .with_full_every(full_every);
     let r = Md::new(scene.md_params(0)).expect("md").run(&mut stream);
     stream
         .finish(0, r.events.collisions, 0.0, "")
@@ -325,4 +332,39 @@ fn a_recording_with_a_huge_record_length_is_an_error_not_an_allocation() {
         e.to_lowercase().contains("length") || e.contains("limit"),
         "{e}"
     );
+}
+
+/// Two copies of the demo run with reduced snapshots, made once.
+static RUNS: std::sync::LazyLock<(Vec<Vec<u8>>, Vec<Vec<u8>>)> =
+    std::sync::LazyLock::new(|| (demo_run_with(1, 5), demo_run_with(2, 5)));
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config { cases: 300, ..Default::default() })]
+
+    /// A real run (every kind: run start, full and reduced snapshots, collision batches,
+    /// status, run end) with bytes of some messages' bodies overwritten, cut or
+    /// extended: the analysis and its summary never panic, and an untouched copy of
+    /// the run from another producer beside it keeps its numbers.
+    #[test]
+    fn a_real_run_with_mutated_bodies_never_panics_the_analysis(
+        edits in proptest::collection::vec((proptest::prelude::any::<usize>(), proptest::prelude::any::<usize>(), proptest::prelude::any::<u8>()), 1..20),
+        cut in proptest::option::of((proptest::prelude::any::<usize>(), proptest::prelude::any::<usize>())),
+    ) {
+        let (clean, mut bad) = RUNS.clone();
+        for (which, at, v) in edits {
+            let m = &mut bad[which % clean.len()];
+            let n = m.len() - protocol::HEADER_BYTES;
+            if n > 0 {
+                m[protocol::HEADER_BYTES + at % n] = v;
+            }
+        }
+        if let Some((which, at)) = cut {
+            let m = &mut bad[which % clean.len()];
+            let keep = protocol::HEADER_BYTES + at % (m.len() - protocol::HEADER_BYTES + 1);
+            m.truncate(keep);
+        }
+        let an = analyzed(&[&clean, &bad]);
+        let _ = an.ledger.verdicts();
+        proptest::prop_assert_eq!(summary_text(&an), summary_text(&analyzed(&[&clean])));
+    }
 }

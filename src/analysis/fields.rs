@@ -28,48 +28,17 @@ pub struct SnapshotStats {
     pub delta_u: f64,
 }
 
-/// Exact sums per cell of the analysis grid: what a reduced snapshot carries. Every
-/// field of a snapshot follows from them, so full and reduced snapshots give the same
-/// numbers (bit for bit: the full path goes through these sums too).
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellSums {
-    /// Particles per cell (row-major, cell = y * GRID + x).
-    pub count: Vec<f64>,
-    /// Sum of the velocities per cell.
-    pub sum_v: Vec<DVec2>,
-    /// Sum of v^2 per cell.
-    pub sum_v2: Vec<f64>,
-    /// Sum of v^4 per cell.
-    pub sum_v4: Vec<f64>,
-}
+pub use crate::protocol::cells::CellSums;
 
-impl CellSums {
-    /// The sums of particles at `pos` with velocities `vel` in a box of side `l`.
-    pub fn of(pos: &[DVec2], vel: &[DVec2], l: f64) -> Self {
-        let cells = GRID * GRID;
-        let mut c = CellSums {
-            count: vec![0.0; cells],
-            sum_v: vec![DVec2::ZERO; cells],
-            sum_v2: vec![0.0; cells],
-            sum_v4: vec![0.0; cells],
-        };
-        let k = GRID as f64 / l;
-        for (p, v) in pos.iter().zip(vel) {
-            let cx = ((p.x * k) as usize).min(GRID - 1);
-            let cy = ((p.y * k) as usize).min(GRID - 1);
-            let i = cy * GRID + cx;
-            let v2 = v.length_squared();
-            c.count[i] += 1.0;
-            c.sum_v[i] += *v;
-            c.sum_v2[i] += v2;
-            c.sum_v4[i] += v2 * v2;
-        }
-        c
-    }
-
+/// The observables a snapshot's cell sums give.
+pub trait CellStats {
     /// The snapshot's observables; velocities multiplied by `scale` give real ones (the
     /// scale cancels in everything but T).
-    pub fn stats(&self, scale: f64) -> SnapshotStats {
+    fn stats(&self, scale: f64) -> SnapshotStats;
+}
+
+impl CellStats for CellSums {
+    fn stats(&self, scale: f64) -> SnapshotStats {
         let n: f64 = self.count.iter().sum();
         let m2 = self.sum_v2.iter().sum::<f64>() / n;
         let m4 = self.sum_v4.iter().sum::<f64>() / n;

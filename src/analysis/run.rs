@@ -11,6 +11,7 @@
 //! when it comes. At most [`OPEN_PARTS`] snapshots are being joined at once.
 
 use super::collisions::{IntervalStats, IntervalSums};
+use super::fields::CellStats;
 use super::fields::{SnapshotStats, snapshot_stats};
 use crate::protocol::ledger::{Bounds, Tally};
 use crate::protocol::stream::Audit;

@@ -195,15 +195,8 @@ impl Scene {
     }
 }
 
-/// SplitMix64 output function of state `x` (Steele, Lea & Flood; as in
-/// `java.util.SplittableRandom`): a bijection of u64. `splitmix64(0)` is
-/// `0xE220A8397B1DCDAF`.
-pub fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// The seed mixer of run seeds (it lives with the engines, which use it too).
+pub use crate::engine::splitmix64;
 
 /// A suite file: its path and its scenes, in the listed order.
 #[derive(Debug, Clone, PartialEq)]

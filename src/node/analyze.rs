@@ -1,15 +1,15 @@
 //! `gran-node analyze`: the paper's observables from recordings or live from the bus.
 //!
 //! Owns: the analysis process: reading inputs into an [`Analyzer`] (live through the
-//! listening driver of [`super::listen`]), writing per scene and engine
+//! listening driver of [`crate::bus::listen`]), writing per scene and engine
 //! `timeseries.csv` (per snapshot, averaged over runs, with standard errors),
 //! `collisional.csv` (per window) and `summary.json`, and the verdict on every copy of
 //! every run (`verdicts.json`, and on stderr).
 
-use super::listen::{Handler, Options, drive};
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::analysis::{Analyzer, groups};
+use crate::bus::listen::{Handler, Options, drive};
 use crate::protocol::keys::{self, RunKey};
 use crate::protocol::ledger::Ledger;
 use crate::protocol::{Body, Header, Kind};
@@ -18,7 +18,6 @@ use std::io::BufReader;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use zenoh::Wait;
 
 /// Arguments of `gran-node analyze`.
 #[derive(Debug, clap::Args)]
@@ -36,7 +35,7 @@ pub struct AnalyzeArgs {
     #[arg(long, value_name = "SECONDS")]
     idle: Option<f64>,
     #[command(flatten)]
-    transport: crate::transport::TransportArgs,
+    transport: crate::bus::transport::TransportArgs,
     /// Live: also rewrite the outputs and figures every this many seconds (they are
     /// always rewritten at each run end and at exit).
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
@@ -81,7 +80,7 @@ fn verdict(an: &Analyzer) -> bool {
 /// The live analyzer's side of the listening driver.
 struct Live<'a> {
     a: &'a AnalyzeArgs,
-    session: zenoh::Session,
+    session: crate::bus::Session,
     shown: Instant,
     written: Instant,
     /// A snapshot arrived since the last status lines, a second or more ago.
@@ -143,7 +142,7 @@ impl Handler for Live<'_> {
 /// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
 fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
     let stop = super::signal::Stop::install();
-    let session = a.transport.open(crate::transport::Mode::Client)?;
+    let session = a.transport.open(crate::bus::transport::Mode::Client)?;
     let o = Options {
         key: &a.key,
         role: keys::ANALYZER_ROLE,
@@ -158,8 +157,8 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
         written: Instant::now(),
         pending_status: false,
     };
-    let ledger = drive(&session, &o, &mut live, &stop)?;
-    session.close().wait().ok();
+    let ledger = drive(&session, &o, &mut live, &|| stop.requested())?;
+    crate::bus::close(&session);
     Ok(Analyzer { ledger })
 }
 
@@ -200,7 +199,7 @@ fn status_lines(ledger: &Ledger<RunAnalysis>) {
 }
 
 /// Publishes each group's current summary on `gran/analysis/<scene>/<engine>/summary`.
-fn publish_summaries(session: &zenoh::Session, ledger: &Ledger<RunAnalysis>) {
+fn publish_summaries(session: &crate::bus::Session, ledger: &Ledger<RunAnalysis>) {
     use crate::protocol::keys::Id;
     for ((scene, engine), runs) in groups(ledger) {
         let (Ok(s), Ok(e), Ok(w)) = (
@@ -211,10 +210,7 @@ fn publish_summaries(session: &zenoh::Session, ledger: &Ledger<RunAnalysis>) {
             continue;
         };
         let json = summary(&scene, &engine, &runs).to_string();
-        let put = session
-            .put(keys::analysis(&s, &e, &w), json)
-            .congestion_control(zenoh::qos::CongestionControl::Block);
-        if let Err(err) = put.wait() {
+        if let Err(err) = crate::bus::put_result(session, &keys::analysis(&s, &e, &w), json) {
             eprintln!("gran-node analyze: publishing the summary of {scene}/{engine}: {err}");
         }
     }

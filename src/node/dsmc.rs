@@ -6,7 +6,8 @@
 //! report.
 
 use super::md::{Both, Collector};
-use super::{progress, publish};
+use super::progress;
+use crate::bus::publish;
 use crate::config::{EngineKind, Scene};
 use crate::engine::dsmc::{Dsmc, DsmcReport, Model, Outcome};
 use anyhow::Context;

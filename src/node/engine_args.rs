@@ -1,12 +1,22 @@
 //! What the engine nodes (`md`, `dsmc`) share: their flags, and turning them into a plan
 //! (the runs of every scene) and a bus (a session and the roles to wait for).
 
-use super::{Watch, load, runs_of, wait_for_roles};
-use crate::cli::SceneArgs;
+use super::{load, runs_of};
+use crate::bus::transport::{Mode, TransportArgs};
+use crate::bus::{Watch, wait_for_roles};
 use crate::config::{EngineKind, Scene};
-use crate::transport::{Mode, TransportArgs};
 use std::path::PathBuf;
-use zenoh::Wait;
+
+/// Arguments shared by the nodes that read a scene.
+#[derive(Debug, clap::Args)]
+pub struct SceneArgs {
+    /// Scene or suite file (TOML).
+    #[arg(long, short = 's', value_name = "FILE")]
+    pub scene: PathBuf,
+    /// Run only replica K (0-based; its seed is derived from the scene seed and K).
+    #[arg(long, value_name = "K")]
+    pub run: Option<u32>,
+}
 
 /// Flags of an engine node.
 #[derive(Debug, clap::Args)]
@@ -51,7 +61,7 @@ impl EngineArgs {
 pub struct Plan {
     /// Every scene with the replicas to run.
     pub runs: Vec<(Scene, Vec<u32>)>,
-    session: Option<zenoh::Session>,
+    session: Option<crate::bus::Session>,
     watch: Option<Watch>,
     queue: usize,
 }
@@ -86,7 +96,7 @@ impl EngineArgs {
 }
 
 /// The bus of one run: session, the roles' watch, the queue size in bytes.
-pub type Bus<'a> = Option<(&'a zenoh::Session, Option<Watch>, usize)>;
+pub type Bus<'a> = Option<(&'a crate::bus::Session, Option<Watch>, usize)>;
 
 impl Plan {
     /// The bus for one run (None offline).
@@ -99,7 +109,7 @@ impl Plan {
     /// Closes the session.
     pub fn close(self) {
         if let Some(s) = self.session {
-            s.close().wait().ok();
+            crate::bus::close(&s);
         }
     }
 }

@@ -3,7 +3,8 @@
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
 
-use super::{EXIT_COLLAPSE, progress, publish};
+use super::{EXIT_COLLAPSE, progress};
+use crate::bus::publish;
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::{Md, Outcome, RunReport};
 use crate::engine::{Control, Observer, Snapshot};

@@ -10,25 +10,19 @@ mod bench_sweep;
 mod children;
 pub mod dsmc;
 pub mod engine_args;
-mod engines;
 pub mod files;
-pub mod listen;
 pub mod md;
 mod outputs;
 mod progress;
-pub mod publish;
-mod queue;
 pub mod record;
 pub mod replay;
 mod report;
-pub mod roles;
 pub mod router;
 pub mod run;
 mod signal;
 pub mod sweep;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};
-pub use roles::{Watch, wait_for_roles};
 use std::path::Path;
 
 /// Exit code for bad input (scene files, arguments).
@@ -40,7 +34,7 @@ pub const EXIT_COLLAPSE: u8 = 3;
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     if e.downcast_ref::<ConfigError>().is_some()
         || e.downcast_ref::<BadInput>().is_some()
-        || e.downcast_ref::<crate::transport::BadConfig>().is_some()
+        || e.downcast_ref::<crate::bus::BadConfig>().is_some()
     {
         EXIT_BAD_INPUT
     } else {

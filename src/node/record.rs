@@ -5,24 +5,23 @@
 //! open chunk every second (a killed recorder loses at most that second) and before it
 //! acknowledges a run end (closed chunk, `sync_data`: acknowledged means durable), and
 //! at the end reports per run whether every message arrived. It listens through the driver of
-//! [`super::listen`]: the same admission, run identity and stop rules as the analyzer;
+//! [`crate::bus::listen`]: the same admission, run identity and stop rules as the analyzer;
 //! every sample is written before it is judged, so nothing is lost.
 
-use super::listen::{Handler, Options, drive};
 use super::signal::Stop;
+use crate::bus::listen::{Handler, Options, drive};
+use crate::bus::transport::{Mode, TransportArgs};
 use crate::protocol::keys::{self, RunKey};
 use crate::protocol::ledger::Ledger;
 use crate::protocol::stream::Audit;
 use crate::protocol::{self, Body, Header};
 use crate::record::Recorder;
-use crate::transport::{Mode, TransportArgs};
 use anyhow::Context;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use zenoh::Wait;
 
 /// Arguments of `gran-node record`.
 #[derive(Debug, clap::Args)]
@@ -178,12 +177,12 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
         idle: a.idle,
         fetch_starts: false,
     };
-    let ledger = drive(&session, &o, &mut h, &stop)?;
+    let ledger = drive(&session, &o, &mut h, &|| stop.requested())?;
     let (messages, bytes) = (h.rec.messages, h.rec.bytes);
     h.rec
         .finish()
         .with_context(|| format!("finishing {}", a.output.display()))?;
-    session.close().wait().ok();
+    crate::bus::close(&session);
     println!(
         "recorded {messages} messages ({bytes} bytes) into {}",
         a.output.display()

@@ -1,15 +1,14 @@
 //! `gran-node replay`: a recording back onto the bus, message by message.
 
 use super::signal::Stop;
+use crate::bus::transport::{self, Mode, TransportArgs};
 use crate::protocol::{self, Kind};
 use crate::record;
-use crate::transport::{self, Mode, TransportArgs};
 use anyhow::Context;
 use std::io::BufReader;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use zenoh::Wait;
 
 /// Arguments of `gran-node replay`.
 #[derive(Debug, clap::Args)]
@@ -59,7 +58,7 @@ pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
         transport::put(&session, &m.key, Kind::Snapshot, m.data)?;
         sent += 1;
     }
-    session.close().wait().ok();
+    crate::bus::close(&session);
     println!("replayed {sent} messages from {}", a.input.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -1,10 +1,9 @@
-//! `gran-node router`: the Zenoh router every node connects to by default.
+//! `gran-node router`: the router of the bus that every node connects to by default.
 
 use super::signal::Stop;
-use crate::transport::{Mode, TransportArgs};
+use crate::bus::transport::{Mode, TransportArgs};
 use std::process::ExitCode;
 use std::time::Duration;
-use zenoh::Wait;
 
 /// Arguments of `gran-node router`.
 #[derive(Debug, clap::Args)]
@@ -17,21 +16,15 @@ pub struct RouterArgs {
 pub fn main(a: &RouterArgs) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
     let session = a.transport.open(Mode::Router)?;
-    let locators: Vec<String> = session
-        .info()
-        .locators()
-        .wait()
-        .iter()
-        .map(ToString::to_string)
-        .collect();
+    let locators = crate::bus::locators(&session);
     println!(
         "gran-node router {} listening on {}",
-        session.zid(),
+        crate::bus::id(&session),
         locators.join(", ")
     );
     while !stop.requested() {
         std::thread::sleep(Duration::from_millis(100));
     }
-    session.close().wait().ok();
+    crate::bus::close(&session);
     Ok(ExitCode::SUCCESS)
 }

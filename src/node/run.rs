@@ -158,7 +158,7 @@ fn suite(
     let patience = if all_done && !stop.requested() {
         Duration::from_secs(600)
     } else {
-        super::engines::GRACE + Duration::from_secs(3)
+        crate::bus::engines::GRACE + Duration::from_secs(3)
     };
     let deadline = Instant::now() + patience;
     let mut helpers_ok = true;

@@ -141,7 +141,7 @@ pub const CELL_BYTES: usize = 40;
 pub const CELL_GRID: usize = 30;
 
 /// Encodes per-cell sums (`Cells::sums` layout).
-pub fn encode_cells(c: &crate::analysis::fields::CellSums) -> Vec<u8> {
+pub fn encode_cells(c: &super::cells::CellSums) -> Vec<u8> {
     let mut out = Vec::with_capacity(c.count.len() * CELL_BYTES);
     for i in 0..c.count.len() {
         for v in [
@@ -158,11 +158,11 @@ pub fn encode_cells(c: &crate::analysis::fields::CellSums) -> Vec<u8> {
 }
 
 /// Decodes per-cell sums (the length was checked on decoding the message).
-pub fn decode_cells(b: &[u8]) -> crate::analysis::fields::CellSums {
+pub fn decode_cells(b: &[u8]) -> super::cells::CellSums {
     let f = |i: usize| f64::from_le_bytes(b[i * 8..i * 8 + 8].try_into().unwrap_or([0; 8]));
     let cells = b.len() / CELL_BYTES;
     let at = |c: usize, k: usize| f(c * 5 + k);
-    crate::analysis::fields::CellSums {
+    super::cells::CellSums {
         count: (0..cells).map(|c| at(c, 0)).collect(),
         sum_v: (0..cells).map(|c| DVec2::new(at(c, 1), at(c, 2))).collect(),
         sum_v2: (0..cells).map(|c| at(c, 3)).collect(),

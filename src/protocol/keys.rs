@@ -227,8 +227,7 @@ mod tests {
             let k = rk.ack(&id(role), &id("r-1"));
             assert_eq!(k, key);
             assert_eq!(RunKey::ack_role(&k), Some(role));
-            let ke = |s: &str| zenoh::key_expr::KeyExpr::try_from(s.to_string()).expect("ke");
-            assert!(rk.acks().iter().any(|e| ke(e).intersects(&ke(&k))), "{k}");
+            // (That `acks()` matches them is checked where key expressions are: bus.)
         }
         assert_eq!(RunKey::ack_role("gran/analysis/a/md/3/summary"), None);
     }

@@ -24,6 +24,7 @@
 
 pub mod blob;
 pub mod body;
+pub mod cells;
 pub mod keys;
 pub mod ledger;
 pub mod stream;

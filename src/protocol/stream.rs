@@ -73,7 +73,7 @@ impl<S: Sink> RunStream<S> {
             full_every: 1,
             box_side: start.box_side,
             keep: start.record_probability,
-            sampler: rand::SeedableRng::seed_from_u64(crate::config::splitmix64(
+            sampler: rand::SeedableRng::seed_from_u64(crate::engine::splitmix64(
                 start.seed ^ 0x5EED_5A3F_1E00_0001,
             )),
             records: Vec::new(),
@@ -157,7 +157,7 @@ impl<S: Sink> RunStream<S> {
 
     fn send_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Result<(), ProtocolError> {
         if self.full_every > 1 {
-            let sums = crate::analysis::fields::CellSums::of(s.pos, s.vel, self.box_side);
+            let sums = super::cells::CellSums::of(s.pos, s.vel, self.box_side);
             let body = Cells {
                 index: s.index,
                 time: s.time,
@@ -165,7 +165,7 @@ impl<S: Sink> RunStream<S> {
                 elastic: u8::from(s.elastic),
                 velocity_scale: s.velocity_scale,
                 particles: s.pos.len() as u32,
-                grid: crate::analysis::fields::GRID as u32,
+                grid: super::blob::CELL_GRID as u32,
                 sums: ByteBuf::from(blob::encode_cells(&sums)),
             };
             self.data(s.tau, Body::Cells(body))?;

@@ -261,9 +261,9 @@ proptest! {
     }
 
     /// Valid messages of every kind with bytes of their bodies overwritten (sizes,
-    /// counts, indices, floats are all in there), truncated or extended: decoding,
-    /// admission by a ledger that has a run start, and the analysis of what it admits
-    /// never panic, and a ledger never holds more than its budget.
+    /// counts, indices, floats are all in there), truncated or extended: decoding and
+    /// admission by a ledger that has a run start never panic (the analysis of what
+    /// is admitted is fuzzed the same way in tests/trust.rs).
     #[test]
     fn mutated_bodies_of_every_kind_never_panic(
         which in 0usize..6,
@@ -273,7 +273,7 @@ proptest! {
     ) {
         use super::ledger::Ledger;
         let start = &every_kind()[0];
-        let mut ledger: Ledger<crate::analysis::run::RunAnalysis> = Ledger::default();
+        let mut ledger: Ledger<super::stream::Audit> = Ledger::default();
         let start_bytes = encode(&Header { seq: 0, ..header(Kind::RunStart) }, start).expect("encode");
         ledger.admit("gran/data/s/md/7/run_start", &start_bytes);
         let body = &every_kind()[which];
@@ -289,8 +289,6 @@ proptest! {
         let _ = decode(&bytes);
         let key = format!("gran/data/s/md/7/{}", body.kind().as_str());
         let _ = ledger.admit(&key, &bytes);
-        for runs in crate::analysis::groups(&ledger).values() {
-            let _ = crate::analysis::summary::summary("s", "md", runs);
-        }
+        let _ = ledger.verdicts();
     }
 }

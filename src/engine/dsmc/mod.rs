@@ -388,8 +388,8 @@ fn chunks<'a>(
 
 /// The seed of chunk `k` at step `step`.
 fn mix(seed: u64, step: u64, k: u64) -> u64 {
-    crate::config::splitmix64(
-        seed ^ crate::config::splitmix64(step.wrapping_mul(0x9E37_79B9) ^ (k << 40)),
+    crate::engine::splitmix64(
+        seed ^ crate::engine::splitmix64(step.wrapping_mul(0x9E37_79B9) ^ (k << 40)),
     )
 }
 

@@ -12,10 +12,10 @@ pub mod charts;
 pub mod output;
 pub mod plan;
 
-use super::publish::run_start;
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::analysis::table::{Est, table};
+use crate::bus::publish::run_start;
 use crate::config::{EngineKind, Scene};
 use crate::engine::dsmc::Dsmc;
 use crate::engine::md::{Md, Outcome};

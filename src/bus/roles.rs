@@ -54,7 +54,7 @@ impl Watch {
             self.rejoin.as_secs_f64()
         );
         let since = Instant::now();
-        if crate::transport::wait_until(self.rejoin, || self.gone().is_none()) {
+        if super::transport::wait_until(self.rejoin, || self.gone().is_none()) {
             eprintln!(
                 "gran-node: {who}: every --wait-for node is back after {:.1} s; publishing resumed",
                 since.elapsed().as_secs_f64()
@@ -114,7 +114,7 @@ pub fn wait_for_roles(
         rejoin,
         _subs: Arc::new(subs),
     };
-    if !crate::transport::wait_until(Duration::from_secs(30), || watch.gone().is_none()) {
+    if !super::transport::wait_until(Duration::from_secs(30), || watch.gone().is_none()) {
         let role = watch.gone().unwrap_or_default();
         anyhow::bail!("--wait-for {role}: no {role} node came up within 30 s");
     }

@@ -9,7 +9,6 @@
 //! but a signal, the stop rules, or an error of the handler (a full disk).
 
 use super::engines::{EngineWatch, GRACE};
-use super::signal::Stop;
 use crate::protocol::keys::{self, Id, RunKey};
 use crate::protocol::ledger::{Ledger, Outcome, Tally};
 use crate::protocol::{Body, Header, Kind};
@@ -110,11 +109,7 @@ pub trait Handler {
 
 /// Whether the data of run `rk` falls under the key expression `key`.
 fn subscribed(key: &str, rk: &RunKey) -> bool {
-    use zenoh::key_expr::KeyExpr;
-    match (KeyExpr::try_from(key), KeyExpr::try_from(rk.all_data())) {
-        (Ok(k), Ok(r)) => k.intersects(&r),
-        _ => true,
-    }
+    super::intersects(key, &rk.all_data())
 }
 
 /// The driver's settings.
@@ -136,7 +131,7 @@ pub fn drive<H: Handler>(
     session: &zenoh::Session,
     o: &Options<'_>,
     h: &mut H,
-    stop: &Stop,
+    stop: &dyn Fn() -> bool,
 ) -> anyhow::Result<Ledger<H::Tally>> {
     let listener = listen(session, o.key, o.role)?;
     let mut engines = EngineWatch::new(session)?;
@@ -144,7 +139,7 @@ pub fn drive<H: Handler>(
     let (mut ended, mut last) = (0u32, None::<Instant>);
     let mut received: BTreeMap<RunKey, Instant> = BTreeMap::new();
     let mut asked = BTreeSet::new();
-    while !stop.requested() {
+    while !stop() {
         if let Some(s) = listener
             .sub
             .recv_timeout(Duration::from_millis(100))

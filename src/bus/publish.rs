@@ -4,12 +4,12 @@
 //! Owns: [`BusSink`], the [`Sink`] an engine's [`RunStream`] writes to.
 
 use super::queue::ByteQueue;
+use crate::bus::transport;
 use crate::config::Scene;
 use crate::engine::Control;
 use crate::protocol::keys::{self, Id, RunKey};
 use crate::protocol::stream::{RunStream, Sink};
 use crate::protocol::{Kind, RunStart};
-use crate::transport;
 use anyhow::Context;
 use std::sync::{Arc, Mutex};
 use zenoh::Wait;
