@@ -335,7 +335,8 @@ fn a_recording_with_a_huge_record_length_is_an_error_not_an_allocation() {
 }
 
 /// Two copies of the demo run with reduced snapshots, made once.
-static RUNS: std::sync::LazyLock<(Vec<Vec<u8>>, Vec<Vec<u8>>)> =
+type Messages2 = (Vec<Vec<u8>>, Vec<Vec<u8>>);
+static RUNS: std::sync::LazyLock<Messages2> =
     std::sync::LazyLock::new(|| (demo_run_with(1, 5), demo_run_with(2, 5)));
 
 proptest::proptest! {
