@@ -108,19 +108,7 @@ fn the_elastic_gas_at_n_005_matches_theory() {
 /// The messages of run 0 of the small stable box, full dumps every `full_every`
 /// snapshots (reduced snapshots at every one when above 1).
 fn small_hcs_run(full_every: u32) -> Vec<Vec<u8>> {
-    let scene = gran_node::config::load_scenes(crate::util::repo("nodes/small-hcs.toml"))
-        .expect("scene")
-        .remove(0);
-    let start = gran_node::bus::publish::run_start(&scene, "md", 0);
-    let mut msgs = Messages(vec![]);
-    let mut stream = RunStream::new(&mut msgs, &start, 1)
-        .expect("stream")
-        .with_full_every(full_every);
-    let r = Md::new(scene.md_params(0)).expect("md").run(&mut stream);
-    stream
-        .finish(0, r.events.collisions, 0.0, "")
-        .expect("finish");
-    msgs.0
+    crate::bodies::md_run("nodes/small-hcs.toml", 1, full_every)
 }
 
 #[test]

@@ -7,9 +7,7 @@
 //! 300 MB resident.
 
 use crate::procs::{bin, client, finish, recorder, router, spawn};
-use gran_node::protocol::{
-    Body, Cells, CollisionBatch, Header, Kind, RunEnd, Snapshot, Status, encode,
-};
+use gran_node::protocol::{Body, Cells, CollisionBatch, Header, Kind, Status, encode};
 use serde_bytes::ByteBuf;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,21 +56,7 @@ fn h(kind: Kind, seq: u64) -> Header {
     }
 }
 
-fn snapshot(index: i64, particles: u32, data: Vec<u8>) -> Body {
-    Body::Snapshot(Snapshot {
-        index,
-        time: 1.0,
-        collisions: 0,
-        elastic: 0,
-        velocity_scale: 1.0,
-        energy_scale: 1.0,
-        particles,
-        first: 0,
-        part: 0,
-        parts: 1,
-        data: ByteBuf::from(data),
-    })
-}
+use crate::bodies::{run_end as end, snapshot};
 
 fn batch(parts: u32, probability: f64, records: Vec<u8>) -> Body {
     Body::CollisionBatch(CollisionBatch {
@@ -83,18 +67,6 @@ fn batch(parts: u32, probability: f64, records: Vec<u8>) -> Body {
         part: 0,
         parts,
         records: ByteBuf::from(records),
-    })
-}
-
-fn end(outcome: u8) -> Body {
-    Body::RunEnd(RunEnd {
-        outcome,
-        collisions: 0,
-        snapshots: 0,
-        batches: 0,
-        checksum: 0,
-        tc_fraction: 0.0,
-        diagnostic: String::new(),
     })
 }
 

@@ -3,6 +3,7 @@ mod analysis;
 mod analyze_cli;
 mod bad_input;
 mod bench_sweep;
+mod bodies;
 mod bus;
 mod bus_faults;
 mod cli;

@@ -4,21 +4,10 @@
 
 use gran_node::analysis::Analyzer;
 use gran_node::analysis::summary::summary;
-use gran_node::engine::Control;
-use gran_node::engine::md::Md;
 use gran_node::protocol::ledger::{HELD_BUDGET, Ledger, Outcome};
-use gran_node::protocol::stream::{Audit, RunStream, Sink};
-use gran_node::protocol::{self, Body, Cells, Header, Kind, RunEnd, Snapshot, encode};
+use gran_node::protocol::stream::Audit;
+use gran_node::protocol::{self, Body, Cells, Header, Kind, encode};
 use serde_bytes::ByteBuf;
-
-struct Messages(Vec<Vec<u8>>);
-
-impl Sink for &mut Messages {
-    fn send(&mut self, _: Kind, m: Vec<u8>) -> Control {
-        self.0.push(m);
-        Control::Continue
-    }
-}
 
 /// The messages of run 0 of `nodes/demo.toml` (N = 1000, tau 20) from producer `p`.
 pub fn demo_run(producer: u64) -> Vec<Vec<u8>> {
@@ -27,19 +16,7 @@ pub fn demo_run(producer: u64) -> Vec<Vec<u8>> {
 
 /// The same, with full dumps every `full_every` snapshots (cells messages between).
 pub fn demo_run_with(producer: u64, full_every: u32) -> Vec<Vec<u8>> {
-    let scene = gran_node::config::load_scenes(crate::util::repo("nodes/demo.toml"))
-        .expect("scene")
-        .remove(0);
-    let start = gran_node::bus::publish::run_start(&scene, "md", 0);
-    let mut msgs = Messages(vec![]);
-    let mut stream = RunStream::new(&mut msgs, &start, producer)
-        .expect("stream")
-        .with_full_every(full_every);
-    let r = Md::new(scene.md_params(0)).expect("md").run(&mut stream);
-    stream
-        .finish(0, r.events.collisions, 0.0, "")
-        .expect("finish");
-    msgs.0
+    crate::bodies::md_run("nodes/demo.toml", producer, full_every)
 }
 
 /// The data key of a message of the demo run.
@@ -111,15 +88,7 @@ fn a_cells_body_declaring_a_huge_grid_is_an_error_not_a_panic() {
 fn a_stray_run_end_counts_for_nothing_and_is_reported() {
     // seq 2^40, no run start: it must not count as a finished run, and no audit may
     // walk 0..2^40 (this test would not finish).
-    let end = Body::RunEnd(RunEnd {
-        outcome: 0,
-        collisions: 1,
-        snapshots: 0,
-        batches: 0,
-        checksum: 0,
-        tc_fraction: 0.0,
-        diagnostic: String::new(),
-    });
+    let end = crate::bodies::run_end(0);
     let bytes = encode(&header(Kind::RunEnd, 9, 1 << 40), &end).expect("encode");
     let mut an = Analyzer::default();
     match an.add("gran/data/demo/md/0/run_end", &bytes).outcome {
@@ -246,21 +215,7 @@ fn indices_off_the_wire_are_checked_against_the_run_start() {
     let a = demo_run(1);
     let mut l: Ledger<Audit> = Ledger::default();
     l.admit(&key(&a[0]), &a[0]);
-    let snap = |index: i64, particles: u32| {
-        Body::Snapshot(Snapshot {
-            index,
-            time: 0.0,
-            collisions: 0,
-            elastic: 0,
-            velocity_scale: 1.0,
-            energy_scale: 1.0,
-            particles,
-            first: 0,
-            part: 0,
-            parts: 1,
-            data: ByteBuf::from(vec![0u8; 32]),
-        })
-    };
+    let snap = |index: i64, particles: u32| crate::bodies::snapshot(index, particles, vec![0; 32]);
     for (seq, body, why) in [
         (1000, snap(i64::MAX, 1000), "outside the run's"),
         (1001, snap(-1 << 40, 1000), "outside the run's"),
@@ -290,19 +245,7 @@ fn snapshots_waiting_for_a_run_start_are_bounded_in_bytes() {
     let mut an = Analyzer::default();
     let mut held = 0;
     for k in 0..40u64 {
-        let body = Body::Snapshot(Snapshot {
-            index: k as i64,
-            time: 0.0,
-            collisions: 0,
-            elastic: 0,
-            velocity_scale: 1.0,
-            energy_scale: 1.0,
-            particles: n,
-            first: 0,
-            part: 0,
-            parts: 1,
-            data: data.clone(),
-        });
+        let body = crate::bodies::snapshot(k as i64, n, data.to_vec());
         let bytes = encode(&header(Kind::Snapshot, 5, k + 1), &body).expect("encode");
         if let Outcome::Fresh { .. } = an.add("gran/data/big/md/0/snapshot", &bytes).outcome {
             held += data.len();

@@ -67,7 +67,7 @@ fn recover_refuses_to_overwrite_its_input() {
 }
 
 fn stray_end() -> Vec<u8> {
-    use gran_node::protocol::{Body, Header, Kind, RunEnd, encode};
+    use gran_node::protocol::{Header, Kind, encode};
     let h = Header {
         kind: Kind::RunEnd,
         run: 0,
@@ -76,16 +76,7 @@ fn stray_end() -> Vec<u8> {
         tau: 0.0,
         wall_ns: 0,
     };
-    let end = RunEnd {
-        outcome: 0,
-        collisions: 0,
-        snapshots: 0,
-        batches: 0,
-        checksum: 0,
-        tc_fraction: 0.0,
-        diagnostic: String::new(),
-    };
-    encode(&h, &Body::RunEnd(end)).expect("encode")
+    encode(&h, &crate::bodies::run_end(0)).expect("encode")
 }
 
 /// `gran-node md --scene SCENE --wait-for analyze`, which must succeed.

@@ -265,6 +265,69 @@ fn fate(status: ExitStatus, log: &str) -> RunFate {
     }
 }
 
+/// The engine runs of a suite in progress: which are running, and each one's fate.
+struct Engines<'a> {
+    jobs: &'a [Job],
+    fates: Vec<Option<RunFate>>,
+    running: Vec<(u32, usize)>,
+    next: usize,
+    bar: ProgressBar,
+}
+
+impl Engines<'_> {
+    /// Whether job `next` may start now: DSMC alone (it uses every core), MD `at_once`.
+    fn room(&self, at_once: usize) -> bool {
+        let dsmc = |j: &Job| j.scene.engine == EngineKind::Dsmc;
+        match self.jobs.get(self.next) {
+            Some(j) if dsmc(j) => self.running.is_empty(),
+            Some(_) => {
+                !self.running.iter().any(|(_, k)| dsmc(&self.jobs[*k]))
+                    && self.running.len() < at_once
+            }
+            None => false,
+        }
+    }
+
+    /// Starts job `next`; a run that cannot start is one failed run.
+    fn start_next(&mut self, ep: &str, logs: &Path, kids: &mut Children) {
+        let j = &self.jobs[self.next];
+        match start_engine(j, ep, logs, kids) {
+            Ok(id) => self.running.push((id, self.next)),
+            Err(e) => {
+                let why = format!("could not start: {e:#}");
+                say(&self.bar, &format!("gran-node run: {} {why}", name(j)));
+                self.fates[self.next] = Some(RunFate::Failed(why));
+                self.bar.inc(1);
+            }
+        }
+        self.next += 1;
+    }
+
+    /// Takes in every engine that has exited: its summary line and its fate.
+    fn reap(&mut self, kids: &mut Children) -> anyhow::Result<()> {
+        let mut k = 0;
+        while k < self.running.len() {
+            let (id, j) = self.running[k];
+            let Some((status, line)) = kids.reap(id)? else {
+                k += 1;
+                continue;
+            };
+            self.running.swap_remove(k);
+            say(&self.bar, line.trim_end());
+            let f = fate(status, &log_name(&self.jobs[j]));
+            if let RunFate::Failed(why) = &f {
+                say(
+                    &self.bar,
+                    &format!("gran-node run: {}: {why}", name(&self.jobs[j])),
+                );
+            }
+            self.fates[j] = Some(f);
+            self.bar.inc(1);
+        }
+        Ok(())
+    }
+}
+
 /// Runs the engines: MD `at_once` at a time, DSMC one at a time; each run's fate (the
 /// runs not started when a stop was requested are left out).
 fn run_engines(
@@ -280,67 +343,38 @@ fn run_engines(
         ProgressStyle::with_template("runs [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut fates: Vec<Option<RunFate>> = vec![None; jobs.len()];
-    let mut running: Vec<(u32, usize)> = Vec::new();
-    let mut next = 0;
-    while (next < jobs.len() && !stop.requested()) || !running.is_empty() {
+    let mut e = Engines {
+        jobs,
+        fates: vec![None; jobs.len()],
+        running: Vec::new(),
+        next: 0,
+        bar,
+    };
+    let mut asked = false;
+    while (e.next < jobs.len() && !stop.requested()) || !e.running.is_empty() {
         if stop.requested() {
-            running.iter().for_each(|(id, _)| {
-                kids.get(*id)
-                    .into_iter()
-                    .for_each(super::children::interrupt)
-            });
-        }
-        let dsmc_running = running
-            .iter()
-            .any(|(_, j)| jobs[*j].scene.engine == EngineKind::Dsmc);
-        if let Some(j) = jobs.get(next).filter(|_| !stop.requested()) {
-            let dsmc = j.scene.engine == EngineKind::Dsmc;
-            let room = if dsmc {
-                running.is_empty()
-            } else {
-                !dsmc_running && running.len() < at_once
-            };
-            if room {
-                match start_engine(j, ep, logs, kids) {
-                    Ok(id) => running.push((id, next)),
-                    Err(e) => {
-                        let why = format!("could not start: {e:#}");
-                        say(&bar, &format!("gran-node run: {} {why}", name(j)));
-                        fates[next] = Some(RunFate::Failed(why));
-                        bar.inc(1);
-                    }
+            if !std::mem::replace(&mut asked, true) {
+                for (id, _) in &e.running {
+                    kids.get(*id)
+                        .into_iter()
+                        .for_each(super::children::interrupt);
                 }
-                next += 1;
-                continue;
             }
+        } else if e.room(at_once) {
+            e.start_next(ep, logs, kids);
+            continue;
         }
-        let mut k = 0;
-        while k < running.len() {
-            let (id, j) = running[k];
-            if let Some((status, line)) = kids.reap(id)? {
-                running.swap_remove(k);
-                say(&bar, line.trim_end());
-                let f = fate(status, &log_name(&jobs[j]));
-                if let RunFate::Failed(why) = &f {
-                    say(&bar, &format!("gran-node run: {}: {why}", name(&jobs[j])));
-                }
-                fates[j] = Some(f);
-                bar.inc(1);
-            } else {
-                k += 1;
-            }
-        }
+        e.reap(kids)?;
         std::thread::sleep(Duration::from_millis(50));
     }
     if stop.requested() {
-        bar.abandon_with_message("stopped");
+        e.bar.abandon_with_message("stopped");
     } else {
-        bar.finish_and_clear();
+        e.bar.finish_and_clear();
     }
     Ok(jobs
         .iter()
-        .zip(fates)
+        .zip(e.fates)
         .filter_map(|(j, f)| f.map(|f| (name(j), f)))
         .collect())
 }
