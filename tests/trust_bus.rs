@@ -205,6 +205,10 @@ fn run_exits_3_for_a_collapse_and_1_for_a_failed_start_and_leaves_no_child() {
         "{text}"
     );
     assert!(
+        last.contains("(run three/md/1 failed: could not start"),
+        "{last}"
+    );
+    assert!(
         started.elapsed() < Duration::from_secs(120),
         "it waited out the listeners"
     );

@@ -107,8 +107,12 @@ pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
         eprintln!("gran-node run: {f}");
     }
     let code = exit_code(stop.requested(), &fates, &failures);
+    let listed = match failures.is_empty() {
+        true => String::new(),
+        false => format!(" ({})", failures.join("; ")),
+    };
     println!(
-        "gran-node run: {} runs in {wall:.0} s, {} -> {}",
+        "gran-node run: {} runs in {wall:.0} s, {}{listed} -> {}",
         jobs.len(),
         verdict_words(&fates, &failures),
         a.out.join("index.html").display()
