@@ -238,4 +238,30 @@ fn a_dsmc_run_goes_over_the_bus_and_its_recording_analyzes_to_theory() {
         (num("phi_mean_elastic_over_pi") - 0.5952).abs() < 0.002,
         "{s}"
     );
+    // g(sigma+) of the elastic window (tau in [-5, 0)) in collisional.csv is relative to
+    // the scene's density n, not to the 100 times denser simulated particles (it read
+    // 0.01): Boltzmann's g = 1. 3 runs of about 2.5e5 collisions: relative SE per run
+    // sqrt((ln K + 1.2)/(pi K)) = 0.4 % (theory.md §3), 0.23 % for the mean; 4 SE = 1 %.
+    let csv =
+        std::fs::read_to_string(out.join("small-dsmc-hcs/dsmc/collisional.csv")).expect("csv");
+    let head: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
+    let col = head
+        .iter()
+        .position(|h| *h == "g_contact")
+        .expect("g_contact column");
+    let elastic = csv
+        .lines()
+        .skip(1)
+        .find(|l| l.starts_with("-5,"))
+        .expect("the elastic window");
+    let g: f64 = elastic
+        .split(',')
+        .nth(col)
+        .expect("g")
+        .parse()
+        .expect("number");
+    assert!(
+        (g - 1.0).abs() < 0.01,
+        "DSMC g(sigma+) of the elastic window: {g}"
+    );
 }

@@ -32,6 +32,9 @@ pub struct IntervalSums {
     phi: f64,
     phi_hist: [f64; PHI_BINS],
     b_hist: [f64; B_BINS],
+    /// Records per |b| bin, unweighted: the chi-square is on counts (a record kept with
+    /// probability p stands for 1/p collisions, but it is one Poisson count).
+    b_counts: [u64; B_BINS],
 }
 
 impl Default for IntervalSums {
@@ -44,6 +47,7 @@ impl Default for IntervalSums {
             phi: 0.0,
             phi_hist: [0.0; PHI_BINS],
             b_hist: [0.0; B_BINS],
+            b_counts: [0; B_BINS],
         }
     }
 }
@@ -88,7 +92,9 @@ impl IntervalSums {
         if g_len > 0.0 {
             self.gamma += wt * dot / g_len;
             let b = 0.5 * (g[0] * s.y - g[1] * s.x).abs() / g_len;
-            self.b_hist[((b * 2.0 * B_BINS as f64) as usize).min(B_BINS - 1)] += wt;
+            let bin = ((b * 2.0 * B_BINS as f64) as usize).min(B_BINS - 1);
+            self.b_hist[bin] += wt;
+            self.b_counts[bin] += 1;
         }
         let norms = ci[0].hypot(ci[1]) * cj[0].hypot(cj[1]);
         if norms > 0.0 {
@@ -103,7 +109,8 @@ impl IntervalSums {
         let wsum = self.weight.max(f64::MIN_POSITIVE);
         let phi_w = PI / PHI_BINS as f64;
         let b_w = 0.5 / B_BINS as f64;
-        let expect = wsum / B_BINS as f64;
+        let counted: u64 = self.b_counts.iter().sum();
+        let expect = (counted as f64 / B_BINS as f64).max(f64::MIN_POSITIVE);
         IntervalStats {
             g_contact: self.inv_w / (n * density * PI * dt),
             phi_mean_over_pi: self.phi / wsum / PI,
@@ -111,9 +118,9 @@ impl IntervalSums {
             p_phi: self.phi_hist.iter().map(|h| h / wsum / phi_w).collect(),
             p_b: self.b_hist.iter().map(|h| h / wsum / b_w).collect(),
             b_chi2: self
-                .b_hist
+                .b_counts
                 .iter()
-                .map(|h| (h - expect).powi(2) / expect)
+                .map(|&h| (h as f64 - expect).powi(2) / expect)
                 .sum(),
         }
     }
@@ -212,5 +219,26 @@ mod tests {
             a.g_contact
         );
         assert!((half.weight - all.weight).abs() <= 1.0);
+    }
+
+    #[test]
+    fn the_b_chi_square_is_on_counts_whatever_the_keep_probability() {
+        // 32000 records of a uniform |b| kept with p = 1/16 (the paper DSMC's): the
+        // chi-square against uniform has B_BINS - 1 = 19 degrees of freedom, mean 19, and
+        // stays below 43.8 with probability 0.999. Weighting counts by 1/p made it 16
+        // times larger (about 300).
+        let (recs, dt) = kernel(32_000, 1000.0, 0.05, 1.0, 8);
+        let mut sums = IntervalSums::default();
+        recs.iter().for_each(|r| sums.add(r, 1.0 / 16.0));
+        let s = sums.finish(1000.0, 0.05, dt);
+        assert!(s.b_chi2 < 43.8, "b chi2 {}", s.b_chi2);
+        // P(b) stays a density: uniform is 2 per unit |b| in every bin, +-4 SE.
+        assert!(
+            s.p_b
+                .iter()
+                .all(|p| (p - 2.0).abs() < 4.0 * 2.0 * (20.0f64 / 32_000.0).sqrt()),
+            "{:?}",
+            s.p_b
+        );
     }
 }

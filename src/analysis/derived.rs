@@ -38,6 +38,26 @@ use super::run::RunAnalysis;
 /// The density contrast delta/n_H at which clustering has begun.
 pub const CONTRAST: f64 = 0.5;
 
+/// Whether the gas clustered: the run-averaged density contrast above its homogeneous
+/// noise floor, sqrt(delta^2 - delta_el^2) with delta_el the runs' mean warm-up contrast,
+/// ever reaches [`CONTRAST`] (tau >= 5). The floor matters in small boxes: with N = 1000
+/// disks in 900 cells the Poisson contrast alone is about 0.95.
+pub fn clustered(runs: &[&RunAnalysis]) -> bool {
+    let floors: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.elastic_mean(|s| s.delta))
+        .collect();
+    let floor = if floors.is_empty() {
+        0.0
+    } else {
+        mean(&floors)
+    };
+    a2_series(runs)
+        .delta
+        .iter()
+        .any(|&d| (d * d - floor * floor).max(0.0).sqrt() >= CONTRAST)
+}
+
 /// The a2 of each run on the snapshot times all runs share, tau >= 5, and the run
 /// average of the density contrast delta/n_H there.
 struct A2 {
@@ -337,5 +357,74 @@ mod tests {
             .count();
         eprintln!("false tau*: {alarms} of 200");
         assert!(alarms <= 14, "{alarms} of 200 flat gases got a tau*");
+    }
+
+    /// `r` with a run start (what `summary` needs to say anything).
+    fn started(mut r: RunAnalysis) -> RunAnalysis {
+        r.start = Some(crate::protocol::RunStart {
+            scene: "s".into(),
+            engine: "md".into(),
+            run: 0,
+            seed: 0,
+            particles: 16000,
+            box_side: 565.7,
+            restitution: 0.9,
+            snapshot_every: 1.0,
+            collision_window: 5.0,
+            record_probability: 1.0,
+            software: "test".into(),
+            meta_json: r#"{"density": 0.05}"#.into(),
+        });
+        r
+    }
+
+    #[test]
+    fn a_clustered_gas_without_tau_st_has_no_plateau_values() {
+        // Clusters from tau = 53 (contrast 0.5) but a flat a2: no tau*, no tau_st. The
+        // plateau values must be null, not averages over the clustered regime (the n =
+        // 0.0125 paper scene with 8 of its 10 runs gave g_contact_hcs 5.09 that way).
+        let flat: Vec<RunAnalysis> = (200..208)
+            .map(|s| {
+                let mut r = run(s, 0.003);
+                for row in r.rows.values_mut().filter(|x| x.tau >= 0.0) {
+                    row.stats.a2 = -0.03;
+                }
+                started(r)
+            })
+            .collect();
+        let refs: Vec<&RunAnalysis> = flat.iter().collect();
+        assert!(clustered(&refs));
+        let s = crate::analysis::summary::summary("flat", "md", &refs);
+        assert!(
+            s["tau_st"].is_null() && s["zeta_star_measured"].is_null(),
+            "{s}"
+        );
+        for k in ["a2_hcs", "zeta_star_measured", "g_contact_hcs"] {
+            assert!(
+                s.get(k).is_some_and(|v| v.is_null()),
+                "{k} = {:?}",
+                s.get(k)
+            );
+        }
+        assert!(s["windows"]["hcs_plateau"].is_null(), "{s}");
+        // A stable box (contrast never 0.5): the plateau is [5, end], as before.
+        let stable: Vec<RunAnalysis> = (300..308)
+            .map(|s| {
+                let mut r = run(s, 0.003);
+                for row in r.rows.values_mut() {
+                    row.stats.a2 = -0.03;
+                    row.stats.delta = 0.2;
+                }
+                started(r)
+            })
+            .collect();
+        let refs: Vec<&RunAnalysis> = stable.iter().collect();
+        assert!(!clustered(&refs));
+        let s = crate::analysis::summary::summary("stable", "md", &refs);
+        assert!(
+            (s["a2_hcs"].as_f64().expect("a2_hcs") + 0.03).abs() < 1e-12,
+            "{s}"
+        );
+        assert_eq!(s["windows"]["hcs_plateau"], serde_json::json!([5.0, null]));
     }
 }

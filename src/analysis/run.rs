@@ -19,6 +19,14 @@ use crate::protocol::{Body, Header, RunStart, blob};
 use glam::DVec2;
 use std::collections::BTreeMap;
 
+/// The density the run start's scene names (`meta_json`), if it names one.
+pub fn scene_density(start: &RunStart) -> Option<f64> {
+    serde_json::from_str::<serde_json::Value>(&start.meta_json)
+        .ok()
+        .and_then(|m| m["density"].as_f64())
+        .filter(|d| d.is_finite() && *d > 0.0)
+}
+
 /// Most snapshots whose parts are joined at once (an engine sends the parts of one
 /// snapshot together); an older unfinished one is dropped and shows as lacking.
 pub const OPEN_PARTS: usize = 2;
@@ -206,6 +214,9 @@ impl RunAnalysis {
             return vec![];
         };
         let (n, l) = (f64::from(start.particles), start.box_side);
+        // The scene's density: a DSMC run's simulated particles per area differ from it
+        // (each stands for several real disks), and g(sigma+) is relative to the real gas.
+        let density = scene_density(start).unwrap_or(n / (l * l));
         let k = self.per_window();
         self.sums
             .iter()
@@ -216,7 +227,7 @@ impl RunAnalysis {
                 Some(Window {
                     index: w,
                     tau: (w * k) as f64 * self.every(),
-                    stats: sums.finish(n, n / (l * l), dt),
+                    stats: sums.finish(n, density, dt),
                     rate: 2.0 * (c1 - c0) as f64 / (n * dt),
                 })
             })

@@ -4,7 +4,10 @@
 //! of the mean over runs unless said otherwise; a number that does not apply is `null`,
 //! never invented). tau\*, tau_st and s_n follow the rules in [`super::derived`].
 //! - **HCS plateau**: tau in [5, tau_st] (the first 5 tau relax the elastic start), or
-//!   [5, end] when there is no tau_st (the gas stayed homogeneous).
+//!   [5, end] when the gas stayed homogeneous (its contrast above the warm-up noise
+//!   floor never reached [`super::derived::CONTRAST`], [`super::derived::clustered`]);
+//!   when it clustered but no tau_st was found, there is
+//!   no plateau, and `a2_hcs`, `zeta_star_measured`, `g_contact_hcs` are null.
 //! - `a2_hcs`: per run, the mean a2 over the plateau; `zeta_star_measured`: per run, the
 //!   least-squares slope of ln T against tau over the plateau, divided by -2.
 //! - `t_over_haff_at_tau_star` (and `_at_tau_st`): per run, T at the snapshot nearest
@@ -63,7 +66,14 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     let dtau = start.collision_window;
     let ((tau_star, tau_star_err), (tau_st, tau_st_err)) =
         super::derived::tau_star_and_st(runs, dtau);
-    let end = tau_st.unwrap_or(f64::INFINITY);
+    // The plateau: [5, tau_st]; [5, end] if the gas never clustered; none at all if it
+    // clustered but no tau_st was found (never an average over the clustered regime).
+    let plateau_end = match tau_st {
+        Some(t) => Some(t),
+        None if super::derived::clustered(runs) => None,
+        None => Some(f64::INFINITY),
+    };
+    let end = plateau_end.unwrap_or(f64::NEG_INFINITY);
     let in_plateau = |t: f64| t >= 5.0 && t <= end;
     let per_run = |f: &dyn Fn(&RunAnalysis) -> Option<f64>| -> Vec<f64> {
         runs.iter().filter_map(|r| f(r)).collect()
@@ -187,7 +197,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
         "g_contact_elastic": if md { g_el.0 } else { None }, "g_contact_elastic_err": if md { g_el.1 } else { None },
         "g_contact_hcs": if md { g_hcs.0 } else { None }, "g_contact_hcs_err": if md { g_hcs.1 } else { None },
         "collision_rate_elastic_over_theory": rate.0, "collision_rate_elastic_over_theory_err": rate.1,
-        "windows": { "hcs_plateau": [5.0, if end.is_finite() { Some(end) } else { None }],
+        "windows": { "hcs_plateau": plateau_end.map(|e| json!([5.0, e.is_finite().then_some(e)])),
                      "s_n_fit_per_run": fits.iter().map(|f| f.1).collect::<Vec<_>>() },
         "complete": missing.is_empty(), "missing": missing,
     })
