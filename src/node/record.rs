@@ -70,8 +70,16 @@ impl Handler for Rec<'_> {
 
     fn raw(&mut self, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
         if bytes.len() > protocol::MAX_MESSAGE {
-            // No reader could read it back (records are limited to a wire message): it
-            // is counted and named as oversized by the ledger, not written.
+            // No reader could read it back (records are limited to a wire message): not
+            // written. On a data key the ledger counts and names it; elsewhere, here.
+            if !key.starts_with("gran/data/") {
+                eprintln!(
+                    "gran-node record: not recording a message of {} bytes on {key}: over the \
+                     {}-byte limit",
+                    bytes.len(),
+                    protocol::MAX_MESSAGE
+                );
+            }
             return Ok(());
         }
         let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
