@@ -222,6 +222,97 @@ mod tests {
     }
 
     #[test]
+    fn g_contact_at_alpha_below_one_and_with_tc_elastic_collisions_mixed_in() {
+        // Pre-collision pairs at the rate of an approaching-pair contact value g_c = g0.
+        // Approaching pairs spend delta/w in the contact shell, separating ones
+        // delta/(alpha w) (theory.md §3), so Eq. (g) must return g0 (1 + alpha)/(2 alpha)
+        // per collision's own alpha: 1.0556 g0 at alpha = 0.9, and for half of the
+        // collisions made elastic by the TC model the mean of that and 1, 1.0278 g0. Each
+        // wrong alternative (the scene's alpha for all, or 2 for all) is 2.8 % away; the
+        // relative SE with K = 200000 is sqrt((ln K + 1.2)/(pi K)) = 0.46 %; 4 SE = 1.85 %.
+        let (n, density, g0) = (16000.0, 0.05, 1.064807);
+        let (recs, dt) = kernel(200_000, n, density, g0, 9);
+        let alpha = 0.9f32;
+        for (tc_every, factor) in [(0usize, 1.0556), (2, 0.5 * (1.0556 + 1.0))] {
+            let mut sums = IntervalSums::default();
+            for (k, r) in recs.iter().enumerate() {
+                let elastic = tc_every > 0 && k % tc_every == 0;
+                let restitution = if elastic { 1.0 } else { alpha };
+                sums.add(&WireRecord { restitution, ..*r }, 1.0);
+            }
+            let want = g0 * factor;
+            let g = sums.finish(n, density, dt).g_contact;
+            assert!(
+                (g / want - 1.0).abs() < 0.0185,
+                "TC every {tc_every}: g {g}, want {want}"
+            );
+        }
+    }
+
+    /// K collisions of pairs whose velocity components are correlated with coefficient
+    /// `rho` (T = 1), drawn with rate proportional to |g|.
+    fn correlated_kernel(k: usize, rho: f64, seed: u64) -> Vec<WireRecord> {
+        let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let v0 = 2f64.sqrt();
+        let mut out = Vec::with_capacity(k);
+        let mate = (1.0 - rho * rho).sqrt();
+        while out.len() < k {
+            let vi = [r.sample::<f64, _>(StandardNormal), r.sample(StandardNormal)];
+            let vj = [
+                rho * vi[0] + mate * r.sample::<f64, _>(StandardNormal),
+                rho * vi[1] + mate * r.sample::<f64, _>(StandardNormal),
+            ];
+            let gl = (vi[0] - vj[0]).hypot(vi[1] - vj[1]);
+            if r.random::<f64>() * 12.0 > gl {
+                continue;
+            }
+            let sin = 2.0 * r.random::<f64>() - 1.0;
+            out.push(WireRecord {
+                i: 0,
+                j: 1,
+                ci: [(vi[0] / v0) as f32, (vi[1] / v0) as f32],
+                cj: [(vj[0] / v0) as f32, (vj[1] / v0) as f32],
+                angle: sin.asin() as f32,
+                v0: v0 as f32,
+                dt: 0.0,
+                restitution: 1.0,
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn gamma_of_a_correlated_collision_stream_is_its_known_value() {
+        // Gamma = <c_i.c_j>/<|c_ij|> over collisions (theory.md §5: the weight |g|
+        // cancels). With component correlation rho and c = v/v0, var(c_x) = 1/2:
+        // <c_i.c_j> = rho over pairs, and |c_ij| is Rayleigh with sigma^2 = 1 - rho, so
+        // Gamma = rho / sqrt((1 - rho) pi / 2): 0.0841 for rho = 0.1, 0 for rho = 0.
+        for (rho, seed) in [(0.1, 10), (0.0, 11)] {
+            let recs = correlated_kernel(100_000, rho, seed);
+            let mut sums = IntervalSums::default();
+            recs.iter().for_each(|r| sums.add(r, 1.0));
+            let gamma = sums.finish(16000.0, 0.05, 1.0).gamma;
+            let want = rho / ((1.0 - rho) * PI / 2.0).sqrt();
+            // The SE from the sample itself: sd of c_i.c_j/|c_ij| over sqrt(K) (about
+            // 0.66/316 = 0.0021); 4 SE.
+            let each: Vec<f64> = recs
+                .iter()
+                .map(|r| {
+                    let (ci, cj) = (r.ci.map(f64::from), r.cj.map(f64::from));
+                    (ci[0] * cj[0] + ci[1] * cj[1]) / (ci[0] - cj[0]).hypot(ci[1] - cj[1])
+                })
+                .collect();
+            let m = each.iter().sum::<f64>() / each.len() as f64;
+            let sd = (each.iter().map(|x| (x - m).powi(2)).sum::<f64>() / each.len() as f64).sqrt();
+            let se = sd / (each.len() as f64).sqrt();
+            assert!(
+                (gamma - want).abs() < 4.0 * se,
+                "rho {rho}: Gamma {gamma}, want {want} +- {se}"
+            );
+        }
+    }
+
+    #[test]
     fn the_b_chi_square_is_on_counts_whatever_the_keep_probability() {
         // 32000 records of a uniform |b| kept with p = 1/16 (the paper DSMC's): the
         // chi-square against uniform has B_BINS - 1 = 19 degrees of freedom, mean 19, and
