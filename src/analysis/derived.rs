@@ -284,6 +284,7 @@ mod tests {
             let n_max = 1.8 + (0.05 * (0.15 * (tau - 40.0)).exp()).min(8.0);
             let stats = SnapshotStats {
                 temperature: (-0.19 * tau.max(0.0)).exp(),
+                temperature_granular: (-0.19 * tau.max(0.0)).exp(),
                 a2,
                 delta: 0.2 * (1.0 + (0.15 * (tau - 50.0)).exp()).min(10.0),
                 n_max: if tau < 0.0 { 1.8 } else { n_max },
@@ -376,6 +377,36 @@ mod tests {
             meta_json: r#"{"density": 0.05}"#.into(),
         });
         r
+    }
+
+    #[test]
+    fn t_over_haff_comes_four_ways_at_tau_st_and_tau_star() {
+        // T = exp(-0.19 tau) is Haff's law with zeta* = 0.095 (alpha = 0.9) exactly, and
+        // the synthetic granular temperature equals it: the zeta* ratios are 1; the
+        // zeta_eff ones exp(-2 (zeta* - zeta_eff) tau) at the snapshot nearest the time.
+        let runs: Vec<RunAnalysis> = (0..8).map(|s| started(run(s, 0.003))).collect();
+        let refs: Vec<&RunAnalysis> = runs.iter().collect();
+        let v = crate::analysis::summary::summary("s", "md", &refs);
+        let z_eff = crate::theory::zeta_eff(0.9, crate::theory::a2_vne(0.9));
+        for at in ["tau_st", "tau_star"] {
+            let t = v[at].as_f64().expect("time");
+            let key = |s: &str| {
+                v[format!("t_over_haff_at_{at}{s}")]
+                    .as_f64()
+                    .expect("ratio")
+            };
+            for s in ["", "_granular"] {
+                assert!((key(s) - 1.0).abs() < 1e-9, "{at}{s}: {}", key(s));
+            }
+            let want = (-2.0 * (0.095 - z_eff) * t.round()).exp();
+            for s in ["_sonine", "_granular_sonine"] {
+                assert!(
+                    (key(s) / want - 1.0).abs() < 1e-9,
+                    "{at}{s}: {} vs {want}",
+                    key(s)
+                );
+            }
+        }
     }
 
     #[test]

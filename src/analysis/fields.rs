@@ -18,6 +18,9 @@ pub const GRID: usize = crate::protocol::blob::CELL_GRID;
 pub struct SnapshotStats {
     /// Temperature T = <v^2>/2 (m = 1, 2D).
     pub temperature: f64,
+    /// Granular temperature: T with each cell's mean flow removed,
+    /// sum_i |v_i - u_c(i)|^2 / (2 N) on the 30 x 30 grid.
+    pub temperature_granular: f64,
     /// Kurtosis coefficient a2.
     pub a2: f64,
     /// delta / n_H.
@@ -55,8 +58,18 @@ impl CellStats for CellSums {
             .map(|(&c, p)| (c / mean) * (*p / c).length_squared() / m2)
             .sum::<f64>()
             / cells;
+        // sum |v - u_c|^2 = sum v^2 - |sum_c v|^2 / count_c, cell by cell.
+        let flow: f64 = self
+            .count
+            .iter()
+            .zip(&self.sum_v)
+            .filter(|(c, _)| **c > 0.0)
+            .map(|(&c, p)| p.length_squared() / c)
+            .sum();
+        let thermal = (self.sum_v2.iter().sum::<f64>() - flow).max(0.0) / n;
         SnapshotStats {
             temperature: 0.5 * m2 * scale * scale,
+            temperature_granular: 0.5 * thermal * scale * scale,
             a2: m4 / (2.0 * m2 * m2) - 1.0,
             delta: var.sqrt() / mean,
             n_max: max / mean,
@@ -109,6 +122,33 @@ mod tests {
             (s.temperature - 1.0).abs() < 4.0 * (1.0 / n as f64).sqrt(),
             "T {}",
             s.temperature
+        );
+    }
+
+    #[test]
+    fn the_granular_temperature_removes_the_cell_flow() {
+        // A thermal gas at T = 1 plus a flow of +-1 in x alternating by grid column
+        // (constant inside each cell): T = 1 + 1/2. With the cells' own mean flow removed,
+        // what remains is the thermal part less each cell's sample mean, T (1 - C/N), C =
+        // 900 cells: 0.98594 for N = 64000; SE of a T from N disks sqrt(1/N) = 0.004; 4 SE.
+        let n = 64000;
+        let l = 100.0;
+        let (pos, mut vel) = gas(n, l, 4);
+        for (p, v) in pos.iter().zip(vel.iter_mut()) {
+            let column = (p.x * GRID as f64 / l) as usize;
+            v.x += if column % 2 == 0 { 1.0 } else { -1.0 };
+        }
+        let s = snapshot_stats(&pos, &vel, l, 1.0);
+        assert!(
+            (s.temperature - 1.5).abs() < 4.0 * 0.006,
+            "T {}",
+            s.temperature
+        );
+        let want = 1.0 - 900.0 / n as f64;
+        assert!(
+            (s.temperature_granular - want).abs() < 4.0 * 0.004,
+            "T_granular {} want {want}",
+            s.temperature_granular
         );
     }
 

@@ -12,7 +12,9 @@
 //!   least-squares slope of ln T against tau over the plateau, divided by -2.
 //! - `t_over_haff_at_tau_star` (and `_at_tau_st`): per run, T at the snapshot nearest
 //!   tau\* over exp(-2 zeta* tau) with the paper's zeta* = (2+d)/(4d)(1 - alpha^2); the
-//!   `_sonine` siblings use zeta_eff (first Sonine, per actual collision).
+//!   `_sonine` siblings use zeta_eff (first Sonine, per actual collision); the
+//!   `_granular` and `_granular_sonine` ones use the granular temperature (each cell's
+//!   mean flow removed on the 30 x 30 grid) relative to its value at tau = 0.
 //! - Elastic references: windows with tau < 0 (`g_contact_elastic`,
 //!   `phi_mean_elastic_over_pi`, `collision_rate_elastic_over_theory` against Enskog's
 //!   2 n sigma g0 sqrt(pi T) with Henderson's g0 for MD, g0 = 1 for DSMC);
@@ -47,6 +49,37 @@ pub fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
     let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
     (sxx > 0.0).then(|| sxy / sxx)
 }
+
+/// Per run, T at the snapshot nearest `at` over Haff's law exp(-2 z tau): the total
+/// kinetic temperature (T(0) = 1), or with `granular` the cells' flow removed, relative
+/// to its own value at tau = 0 (the nearest snapshot); mean and SE over runs.
+fn haff_ratio(runs: &[&RunAnalysis], at: Option<f64>, z: f64, granular: bool) -> MeanSe {
+    let Some(t) = at else {
+        return (None, None);
+    };
+    let nearest = |r: &RunAnalysis, t: f64| {
+        r.rows
+            .values()
+            .min_by(|x, y| (x.tau - t).abs().total_cmp(&(y.tau - t).abs()))
+            .copied()
+    };
+    let v: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| {
+            let row = nearest(r, t)?;
+            let temp = if granular {
+                let zero = nearest(r, 0.0)?.stats.temperature_granular;
+                (zero > 0.0).then(|| row.stats.temperature_granular / zero)?
+            } else {
+                row.stats.temperature
+            };
+            Some(temp / (-2.0 * z * row.tau).exp())
+        })
+        .collect();
+    mean_se(&v)
+}
+
+type MeanSe = (Option<f64>, Option<f64>);
 
 /// `summary.json` of the runs of one scene and engine.
 pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
@@ -98,18 +131,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     }));
     let z0 = theory::zeta0(alpha);
     let z_eff = theory::zeta_eff(alpha, theory::a2_vne(alpha));
-    let over_haff = |at: Option<f64>, z: f64| {
-        let Some(t) = at else {
-            return (None, None);
-        };
-        mean_se(&per_run(&|r| {
-            let row = r
-                .rows
-                .values()
-                .min_by(|x, y| (x.tau - t).abs().total_cmp(&(y.tau - t).abs()))?;
-            Some(row.stats.temperature / (-2.0 * z * row.tau).exp())
-        }))
-    };
+    let over_haff = |at: Option<f64>, z: f64| haff_ratio(runs, at, z, false);
     let fits: Vec<(f64, [f64; 2])> = tau_star.map_or(vec![], |ts| {
         runs.iter()
             .filter_map(|r| super::derived::s_n(r, ts, dtau))
@@ -181,7 +203,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
             })
         })
         .collect();
-    json!({
+    let mut v = json!({
         "scene": scene, "engine": engine, "particles": start.particles, "runs": runs.len(),
         "alpha": alpha, "density": density, "box_mfp": l * 2.0 * 2f64.sqrt() * density,
         "tau_st": tau_st, "tau_st_err": tau_st_err,
@@ -200,5 +222,23 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
         "windows": { "hcs_plateau": plateau_end.map(|e| json!([5.0, e.is_finite().then_some(e)])),
                      "s_n_fit_per_run": fits.iter().map(|f| f.1).collect::<Vec<_>>() },
         "complete": missing.is_empty(), "missing": missing,
-    })
+    });
+    // T/T_Haff as the paper means it, at tau_st and tau*: with zeta* (the paper's Haff
+    // line) and zeta_eff (`_sonine`), for the total kinetic energy and for the granular
+    // temperature with the cells' flow removed (`_granular`).
+    for (name, at) in [("tau_st", tau_st), ("tau_star", tau_star)] {
+        for (suffix, z, granular) in [
+            ("_sonine", z_eff, false),
+            ("_granular", z0, true),
+            ("_granular_sonine", z_eff, true),
+        ] {
+            let key = format!("t_over_haff_at_{name}{suffix}");
+            if v.get(&key).is_none() {
+                let (m, e) = haff_ratio(runs, at, z, granular);
+                v[&key] = json!(m);
+                v[format!("{key}_err")] = json!(e);
+            }
+        }
+    }
+    v
 }
