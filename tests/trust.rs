@@ -167,6 +167,32 @@ fn the_first_whole_copy_stands_for_the_run() {
 }
 
 #[test]
+fn a_rejected_message_makes_no_copy_and_no_run() {
+    // Snapshots waiting for their run starts, each on a run key of its own, until the
+    // budget of held bytes is spent: every one past it is rejected and leaves nothing
+    // behind (no copy, no run key in the verdicts), only its count.
+    let n = 250_000u32;
+    let data = vec![0u8; n as usize * 32];
+    let mut an = Analyzer::default();
+    let mut admitted = 0;
+    for k in 0..40u64 {
+        let body = crate::bodies::snapshot(0, n, data.clone());
+        let bytes = encode(&header(Kind::Snapshot, k + 1, 1), &body).expect("encode");
+        let adm = an.add(&format!("gran/data/big{k}/md/0/snapshot"), &bytes);
+        if let Outcome::Fresh { .. } = adm.outcome {
+            admitted += 1;
+        }
+    }
+    assert!(admitted < 40, "the budget never bit");
+    assert_eq!(
+        an.ledger.verdicts().len(),
+        admitted,
+        "rejected messages made copies"
+    );
+    assert_eq!(an.ledger.rejects.total(), 40 - admitted as u64);
+}
+
+#[test]
 fn duplicates_of_a_sequence_number_are_dropped_and_said() {
     let a = demo_run(1);
     let twice: Vec<Vec<u8>> = a.iter().flat_map(|m| [m.clone(), m.clone()]).collect();

@@ -130,7 +130,9 @@ mod tests {
         // A thermal gas at T = 1 plus a flow of +-1 in x alternating by grid column
         // (constant inside each cell): T = 1 + 1/2. With the cells' own mean flow removed,
         // what remains is the thermal part less each cell's sample mean, T (1 - C/N), C =
-        // 900 cells: 0.98594 for N = 64000; SE of a T from N disks sqrt(1/N) = 0.004; 4 SE.
+        // 900 cells: 0.98594 for N = 64000. SE of the thermal T from N disks: sd of v^2/2
+        // is 1 in 2D, so sqrt(1/N) = 0.004; of the total T, with the cross term v_x u of sd
+        // 1: sqrt(2/N) = 0.0056 (0.006 below). 4 SE each.
         let n = 64000;
         let l = 100.0;
         let (pos, mut vel) = gas(n, l, 4);

@@ -37,34 +37,43 @@ impl<T: Tally> Ledger<T> {
         raw: &[u8],
     ) -> Admission {
         let refuse = |why: String| (h.producer, h.kind.as_str().to_string(), why);
+        let known = self.runs.get(&rk);
+        let at = known.and_then(|cs| cs.iter().position(|c| c.producer == h.producer));
+        if at.is_none() && known.is_some_and(|cs| cs.len() >= MAX_COPIES) {
+            let why = format!("more than {MAX_COPIES} producers of this run");
+            return self.reject(key, refuse(why));
+        }
+        // Checked before anything is kept: a rejected message makes no copy, and no
+        // entry for a run key never seen.
+        let fresh = Copy::new(h.producer);
+        let check = match (at, known) {
+            (Some(i), Some(cs)) => &cs[i],
+            _ => &fresh,
+        };
+        if check.tally.audit().has(h.seq) {
+            // Only a known copy has seen sequence numbers.
+            if let (Some(i), Some(copies)) = (at, self.runs.get_mut(&rk)) {
+                copies[i].tally.audit_mut().add(&h, &b, raw);
+            }
+            return Admission::quiet(Outcome::Duplicate);
+        }
+        if let Err(why) = fits(check, &b, self.held) {
+            return self.reject(key, refuse(why));
+        }
         let copies = self.runs.entry(rk.clone()).or_default();
         let mut line = None;
-        let at = match copies.iter().position(|c| c.producer == h.producer) {
+        let at = match at {
             Some(at) => at,
-            None if copies.len() >= MAX_COPIES => {
-                let why = format!("more than {MAX_COPIES} producers of this run");
-                return self.reject(key, refuse(why));
-            }
             None => {
                 if let Some(first) = copies.first() {
                     line = Some(another_copy(&rk, first.producer, h.producer));
                 }
-                copies.push(Copy::new(h.producer));
+                copies.push(fresh);
                 copies.len() - 1
             }
         };
         let held_before = self.held;
         let copy = &mut copies[at];
-        if copy.tally.audit().has(h.seq) {
-            copy.tally.audit_mut().add(&h, &b, raw);
-            return Admission {
-                outcome: Outcome::Duplicate,
-                line,
-            };
-        }
-        if let Err(why) = fits(copy, &b, held_before) {
-            return self.reject(key, refuse(why));
-        }
         copy.tally.audit_mut().add(&h, &b, raw);
         if let Body::RunStart(s) = &b {
             copy.bounds = Some(Bounds::of(s));
