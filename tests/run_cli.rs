@@ -146,13 +146,23 @@ fn an_unstable_dsmc_scene_clusters_at_the_shear_mode_rate() {
     let s = crate::procs::summary_of(&out.join("analysis"), "unstable-dsmc/dsmc");
     eprintln!("unstable-dsmc summary: {s}");
     let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {s}"));
-    assert!(num("tau_st") < num("tau_star"), "{s}");
-    // s_n within 25 % of 2 s_perp = 0.173 (the paper issue's band; the 3 runs' SE is
-    // about 0.014).
+    // (tau_st < tau* holds by construction and tells nothing.) Both carry a bootstrap
+    // error over the 3 runs, and the a2 maximum its significance.
+    for k in [
+        "tau_star_err",
+        "tau_st_err",
+        "tau_star_rise_se",
+        "s_n_corrected_err",
+    ] {
+        assert!(num(k).is_finite() && num(k) > 0.0, "{k}: {s}");
+    }
+    // The noise-corrected s_n within 25 % of 2 s_perp = 0.173 (the paper issue's band;
+    // the 3 runs' SE is about 0.014); the paper's literal fit is the one biased low by
+    // the noise maximum of 900 cells and is not compared with the theory.
     let two_s_perp = 2.0 * gran_node::theory::s_perp(0.9, gran_node::theory::a2_vne(0.9), 80.0);
     assert!(
-        (num("s_n") / two_s_perp - 1.0).abs() < 0.25,
-        "s_n {} vs {two_s_perp}",
-        num("s_n")
+        (num("s_n_corrected") / two_s_perp - 1.0).abs() < 0.25,
+        "s_n_corrected {} vs {two_s_perp}",
+        num("s_n_corrected")
     );
 }

@@ -10,6 +10,7 @@
 pub mod collisions;
 pub mod derived;
 pub mod fields;
+pub mod resample;
 pub mod run;
 pub mod summary;
 pub mod table;

@@ -50,37 +50,6 @@ pub fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
-/// Per run, T at the snapshot nearest `at` over Haff's law exp(-2 z tau): the total
-/// kinetic temperature (T(0) = 1), or with `granular` the cells' flow removed, relative
-/// to its own value at tau = 0 (the nearest snapshot); mean and SE over runs.
-fn haff_ratio(runs: &[&RunAnalysis], at: Option<f64>, z: f64, granular: bool) -> MeanSe {
-    let Some(t) = at else {
-        return (None, None);
-    };
-    let nearest = |r: &RunAnalysis, t: f64| {
-        r.rows
-            .values()
-            .min_by(|x, y| (x.tau - t).abs().total_cmp(&(y.tau - t).abs()))
-            .copied()
-    };
-    let v: Vec<f64> = runs
-        .iter()
-        .filter_map(|r| {
-            let row = nearest(r, t)?;
-            let temp = if granular {
-                let zero = nearest(r, 0.0)?.stats.temperature_granular;
-                (zero > 0.0).then(|| row.stats.temperature_granular / zero)?
-            } else {
-                row.stats.temperature
-            };
-            Some(temp / (-2.0 * z * row.tau).exp())
-        })
-        .collect();
-    mean_se(&v)
-}
-
-type MeanSe = (Option<f64>, Option<f64>);
-
 /// `summary.json` of the runs of one scene and engine.
 pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     let Some(start) = runs.iter().find_map(|r| r.start.as_ref()) else {
@@ -97,8 +66,8 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
         .and_then(|m| m["density"].as_f64())
         .unwrap_or(n / (l * l));
     let dtau = start.collision_window;
-    let ((tau_star, tau_star_err), (tau_st, tau_st_err)) =
-        super::derived::tau_star_and_st(runs, dtau);
+    let derived = super::derived::report::derive(runs, dtau, alpha);
+    let tau_st = derived.times.st;
     // The plateau: [5, tau_st]; [5, end] if the gas never clustered; none at all if it
     // clustered but no tau_st was found (never an average over the clustered regime).
     let plateau_end = match tau_st {
@@ -129,17 +98,6 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
             .unzip();
         slope(&t, &y).map(|s| -0.5 * s)
     }));
-    let z0 = theory::zeta0(alpha);
-    let z_eff = theory::zeta_eff(alpha, theory::a2_vne(alpha));
-    let over_haff = |at: Option<f64>, z: f64| haff_ratio(runs, at, z, false);
-    let fits: Vec<(f64, [f64; 2])> = tau_star.map_or(vec![], |ts| {
-        runs.iter()
-            .filter_map(|r| super::derived::s_n(r, ts, dtau))
-            .collect()
-    });
-    let (h_star, h_star_s) = (over_haff(tau_star, z0), over_haff(tau_star, z_eff));
-    let h_st = over_haff(tau_st, z0);
-    let s_n = mean_se(&fits.iter().map(|f| f.0).collect::<Vec<_>>());
     let md = engine == "md";
     let g0 = if md {
         theory::g0_henderson(density)
@@ -206,39 +164,15 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     let mut v = json!({
         "scene": scene, "engine": engine, "particles": start.particles, "runs": runs.len(),
         "alpha": alpha, "density": density, "box_mfp": l * 2.0 * 2f64.sqrt() * density,
-        "tau_st": tau_st, "tau_st_err": tau_st_err,
-        "tau_star": tau_star, "tau_star_err": tau_star_err,
-        "s_n": s_n.0, "s_n_err": s_n.1,
-        "t_over_haff_at_tau_star": h_star.0, "t_over_haff_at_tau_star_err": h_star.1,
-        "t_over_haff_at_tau_star_sonine": h_star_s.0,
-        "t_over_haff_at_tau_star_sonine_err": h_star_s.1,
-        "t_over_haff_at_tau_st": h_st.0, "t_over_haff_at_tau_st_err": h_st.1,
         "a2_hcs": a2_hcs.0, "a2_hcs_err": a2_hcs.1,
         "zeta_star_measured": zeta.0, "zeta_star_measured_err": zeta.1,
         "phi_mean_elastic_over_pi": phi_el.0, "phi_mean_elastic_over_pi_err": phi_el.1,
         "g_contact_elastic": if md { g_el.0 } else { None }, "g_contact_elastic_err": if md { g_el.1 } else { None },
         "g_contact_hcs": if md { g_hcs.0 } else { None }, "g_contact_hcs_err": if md { g_hcs.1 } else { None },
         "collision_rate_elastic_over_theory": rate.0, "collision_rate_elastic_over_theory_err": rate.1,
-        "windows": { "hcs_plateau": plateau_end.map(|e| json!([5.0, e.is_finite().then_some(e)])),
-                     "s_n_fit_per_run": fits.iter().map(|f| f.1).collect::<Vec<_>>() },
+        "windows": { "hcs_plateau": plateau_end.map(|e| json!([5.0, e.is_finite().then_some(e)])) },
         "complete": missing.is_empty(), "missing": missing,
     });
-    // T/T_Haff as the paper means it, at tau_st and tau*: with zeta* (the paper's Haff
-    // line) and zeta_eff (`_sonine`), for the total kinetic energy and for the granular
-    // temperature with the cells' flow removed (`_granular`).
-    for (name, at) in [("tau_st", tau_st), ("tau_star", tau_star)] {
-        for (suffix, z, granular) in [
-            ("_sonine", z_eff, false),
-            ("_granular", z0, true),
-            ("_granular_sonine", z_eff, true),
-        ] {
-            let key = format!("t_over_haff_at_{name}{suffix}");
-            if v.get(&key).is_none() {
-                let (m, e) = haff_ratio(runs, at, z, granular);
-                v[&key] = json!(m);
-                v[format!("{key}_err")] = json!(e);
-            }
-        }
-    }
+    derived.write(&mut v);
     v
 }

@@ -60,11 +60,12 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
     row(out, "τ_st", &num(v, "tau_st"), &pick(0), "");
     row(out, "τ*", &num(v, "tau_star"), &pick(1), "");
     let s_perp = theory::s_perp(a, a2, s.box_mfp);
+    row(out, "s_n (the paper's fit)", &num(v, "s_n"), &pick(2), "");
     row(
         out,
-        "s_n",
-        &num(v, "s_n"),
-        &pick(2),
+        "s_n, noise-corrected",
+        &num(v, "s_n_corrected"),
+        "",
         &format!("2 s⊥ = {:.4}", 2.0 * s_perp),
     );
     let at_most = if p.is_some() { "≤ 1.3" } else { "—" };

@@ -222,7 +222,7 @@ fn hcs(points: &[Point]) -> Vec<(String, Chart)> {
 fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
     let r = points.first();
     let ts = |p: &Point| error(p, r, "onset", 0.0);
-    let sn = |p: &Point| error(p, r, "s_n", 0.0);
+    let sn = |p: &Point| error(p, r, "s_n_corrected", 0.0);
     let cv = |p: &Point| curve_error(p, r?).map(|c| (c, 0.0));
     let md: Vec<&Point> = points.iter().filter(|p| p.engine() == "md").collect();
     // DSMC's instability grows from its own particle noise (amplitude ~ N_sim^-1/2),
@@ -274,7 +274,7 @@ fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
             "onset_vs_wall".into(),
             vs_wall(points, &ts, "clustering onset τ_cl (δ/n_H = 0.5)"),
         ),
-        ("s_n_vs_wall".into(), vs_wall(points, &sn, "s_n")),
+        ("s_n_vs_wall".into(), vs_wall(points, &sn, "s_n_corrected")),
         (
             "curve_vs_wall".into(),
             vs_wall(points, &cv, "ln(n_M/n_H) for τ ≥ τ_cl,ref (RMS)"),
@@ -292,11 +292,11 @@ fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
         (
             "md_s_n_vs_density".into(),
             chart(
-                "s_n: MD at its n (N = 800/n), DSMC at x = 800/N_sim",
+                "s_n (noise-corrected): MD at its n (N = 800/n), DSMC at x = 800/N_sim",
                 "density n (MD); 800/N_sim (DSMC)",
-                "s_n",
+                "s_n corrected",
                 (true, false),
-                by_n("s_n"),
+                by_n("s_n_corrected"),
             ),
         ),
         (
@@ -458,11 +458,11 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
         (
             "dsmc_s_n".into(),
             chart(
-                "DSMC on the paper box: s_n over Δt and cell size",
+                "DSMC on the paper box: s_n (noise-corrected) over Δt and cell size",
                 "Δt (mean free times)",
-                "s_n",
+                "s_n corrected",
                 (true, false),
-                per_cell("s_n"),
+                per_cell("s_n_corrected"),
             ),
         ),
     ]

@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 const HEADER: &str = "group,label,engine,particles,density,box_mfp,runs,dt,cell_size,restitution,tc,\
-wall_s,cpu_s,zeta,zeta_err,a2,a2_err,hcs_rate,hcs_rate_err,tau_star,tau_star_err,s_n,s_n_err,\
+wall_s,cpu_s,zeta,zeta_err,a2,a2_err,hcs_rate,hcs_rate_err,tau_star,tau_star_err,s_n,s_n_err,s_n_corrected,s_n_corrected_err,\
 onset,onset_err,unclustered,curve_rms,completed,collapsed,tau_reached_min,warnings";
 
 /// The clustering onset, when some run clustered.
@@ -53,7 +53,7 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
         .is_finite()
         .then_some((p.hcs_rate.mean, p.hcs_rate.err));
     format!(
-        "{},{},{},{n},{},{:.3},{},{dt},{cell},{},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{done},{collapsed},{reached},\"{}\"",
+        "{},{},{},{n},{},{:.3},{},{dt},{cell},{},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{done},{collapsed},{reached},\"{}\"",
         p.variant.group.replace(',', ";"),
         p.variant.label.replace(',', ";"),
         p.engine(),
@@ -69,6 +69,7 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
         opt(rate),
         opt(p.get("tau_star")),
         opt(p.get("s_n")),
+        opt(p.get("s_n_corrected")),
         opt(onset(p)),
         p.unclustered,
         reference
@@ -123,7 +124,7 @@ fn html(sweep: Sweep, reading: &str, stems: &[String], points: &[Point]) -> Stri
     for s in stems {
         let _ = writeln!(h, "<p><img src=\"{s}.svg\" alt=\"{s}\" width=\"900\"></p>");
     }
-    h += "<h2>Points</h2>\n<p>Every point is a real run (or several); all numbers are in <a href=\"points.csv\">points.csv</a>.</p>\n<table border=1 cellpadding=3>\n<tr><th>group<th>variant<th>runs<th>wall s<th>ζ*<th>a2<th>rate/Boltzmann<th>τ_cl<th>τ*<th>s_n<th>outcomes</tr>\n";
+    h += "<h2>Points</h2>\n<p>Every point is a real run (or several); all numbers are in <a href=\"points.csv\">points.csv</a>.</p>\n<table border=1 cellpadding=3>\n<tr><th>group<th>variant<th>runs<th>wall s<th>ζ*<th>a2<th>rate/Boltzmann<th>τ_cl<th>τ*<th>s_n (corrected)<th>outcomes</tr>\n";
     let f = |v: Option<(f64, f64)>, d: usize| {
         v.map_or("—".into(), |(a, e)| format!("{a:.d$} ± {e:.d$}"))
     };
@@ -150,7 +151,7 @@ fn html(sweep: Sweep, reading: &str, stems: &[String], points: &[Point]) -> Stri
             f(rate, 4),
             f(onset(p), 1),
             f(p.get("tau_star"), 1),
-            f(p.get("s_n"), 3),
+            f(p.get("s_n_corrected"), 3),
             outcomes.join(", ")
         );
     }
@@ -251,13 +252,13 @@ fn read_unstable(points: &[Point]) -> String {
         return String::new();
     };
     let mut s = format!(
-        "Reference ({}, {} runs, {:.0} s): clustering onset τ_cl = {} (δ/n_H = 0.5), τ* = {}, s_n = {}, τ_st = {}. τ* and s_n follow the paper's rules (README), which give null when the a2 maximum is not resolved before the onset with 3 standard errors; τ_cl is defined for every run that clusters.\n",
+        "Reference ({}, {} runs, {:.0} s): clustering onset τ_cl = {} (δ/n_H = 0.5), τ* = {}, s_n = {}, τ_st = {}. τ* and s_n follow the rules in README (s_n is the noise-corrected fit, the one to compare with 2s⊥ = 0.173); τ* is null when no a2 maximum lies before the onset; τ_cl is defined for every run that clusters.\n",
         r.variant.label,
         r.variant.scene.runs,
         r.wall,
         pm(onset(r), 1),
         pm(r.get("tau_star"), 1),
-        pm(r.get("s_n"), 3),
+        pm(r.get("s_n_corrected"), 3),
         pm(r.get("tau_st"), 1)
     );
     for p in &points[1..] {
@@ -272,7 +273,7 @@ fn read_unstable(points: &[Point]) -> String {
             p.variant.label,
             pm(onset(p), 1),
             pm(p.get("tau_star"), 1),
-            pm(p.get("s_n"), 3),
+            pm(p.get("s_n_corrected"), 3),
             curve_error(p, r).map_or("—".into(), |c| format!("{c:.2}")),
             p.wall
         );
@@ -360,7 +361,7 @@ fn read_stability(points: &[Point]) -> String {
             p.runs.len() - p.unclustered,
             p.runs.len(),
             pm(p.get("tau_star"), 1),
-            pm(p.get("s_n"), 3),
+            pm(p.get("s_n_corrected"), 3),
             pm(p.get("tau_st"), 1),
             if w.is_empty() {
                 "no guard warning".to_string()
