@@ -146,3 +146,59 @@ fn the_quick_sweeps_chart_speed_against_accuracy_and_map_failures() {
         "{w_fine}"
     );
 }
+
+#[test]
+fn the_quick_density_sweep_pairs_md_with_dsmc_and_fits_the_n_to_0_limit() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("bench");
+    let o = bin()
+        .args(["bench", "--sweep", "density", "--quick"])
+        .args(["--out", out.to_str().expect("utf-8")])
+        .output()
+        .expect("bench");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("[4/4]"), "progress lines: {err}");
+    let d = out.join("density");
+    // Both engines at both densities: the paper's box (L = 80 lambda_H) is unstable for
+    // either, so every run clusters, within tau 10..200 (the sweep's length).
+    let points = rows(&d.join("points.csv"));
+    assert_eq!(points.len(), 4, "{points:?}");
+    for r in &points {
+        assert_eq!(num(r, "unclustered"), 0.0, "{r:?}");
+        let onset = num(r, "onset");
+        assert!((10.0..200.0).contains(&onset), "{r:?}");
+    }
+    let engines: Vec<&str> = points.iter().map(|r| r["engine"].as_str()).collect();
+    assert_eq!(engines, ["md", "dsmc", "md", "dsmc"]);
+    // density.csv: 2 densities x 7 quantities; where both engines have tau_cl the
+    // difference is MD minus DSMC.
+    let csv = std::fs::read_to_string(d.join("density.csv")).expect("density.csv");
+    let lines: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(lines.len(), 14, "{csv}");
+    for l in lines.iter().filter(|l| l.contains(",tau_cl,")) {
+        let f: Vec<f64> = l
+            .split(',')
+            .filter_map(|x| x.parse().ok())
+            .collect::<Vec<_>>();
+        // n, particles, md, md_err, dsmc, dsmc_err, diff, diff_err
+        assert_eq!(f.len(), 8, "{l}");
+        assert!((f[6] - (f[2] - f[4])).abs() < 1e-9, "{l}");
+        assert!((f[7] - f[3].hypot(f[5])).abs() < 1e-9, "{l}");
+    }
+    let table = std::fs::read_to_string(d.join("table.md")).expect("table.md");
+    assert!(
+        table.contains("| τ_cl |") && table.contains("n → 0"),
+        "{table}"
+    );
+    let reading = std::fs::read_to_string(d.join("reading.txt")).expect("reading");
+    assert!(reading.contains("τ_cl: n -> 0 intercept"), "{reading}");
+    for ext in ["svg", "png"] {
+        let f = d.join(format!("density_tau_cl.{ext}"));
+        assert!(
+            f.metadata().is_ok_and(|m| m.len() > 1000),
+            "{}",
+            f.display()
+        );
+    }
+}

@@ -213,7 +213,9 @@ fn the_collision_rate_deficit_grows_with_the_step_and_the_guard_fires() {
     p.tau_max = 5.0;
     let (_, r) = run(p);
     assert!(
-        r.warnings.iter().any(|w| w.starts_with("time step")),
+        r.warnings
+            .iter()
+            .any(|w| matches!(w, gran_node::engine::dsmc::Warning::TimeStep { .. })),
         "{:?}",
         r.warnings
     );
@@ -225,7 +227,9 @@ fn the_collision_rate_deficit_grows_with_the_step_and_the_guard_fires() {
     p.tau_max = 1.0;
     let (_, r) = run(p);
     assert!(
-        r.warnings.iter().any(|w| w.starts_with("few particles")),
+        r.warnings
+            .iter()
+            .any(|w| matches!(w, gran_node::engine::dsmc::Warning::FewParticles { .. })),
         "{:?}",
         r.warnings
     );
@@ -339,11 +343,12 @@ fn unstable_with_cells(cell: f64) -> (Option<f64>, Vec<f64>) {
                 .map(|x| x.tau)
         })
         .collect();
+    let n = &s.numbers;
     eprintln!(
-        "cells {cell}: tau* {}, tau_st {}, s_n {}, clustering onsets {onsets:?}",
-        s["tau_star"], s["tau_st"], s["s_n"]
+        "cells {cell}: tau* {:?}, tau_st {:?}, s_n_corrected {:?}, clustering onsets {onsets:?}",
+        n.tau_star, n.tau_st, n.s_n_corrected
     );
-    (s["tau_star"].as_f64(), onsets)
+    (n.tau_star.map(|e| e.value), onsets)
 }
 
 #[test]

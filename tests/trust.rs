@@ -53,7 +53,7 @@ fn analyzed(streams: &[&[Vec<u8>]]) -> Analyzer {
 fn summary_text(an: &Analyzer) -> String {
     let g = an.groups();
     let runs = g.get(&("demo".into(), "md".into())).expect("demo group");
-    summary("demo", "md", runs).to_string()
+    summary("demo", "md", runs).to_json()
 }
 
 #[test]

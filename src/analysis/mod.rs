@@ -10,8 +10,8 @@
 pub mod collisions;
 pub mod derived;
 pub mod fields;
-pub mod resample;
 pub mod run;
+pub mod stats;
 pub mod summary;
 pub mod table;
 

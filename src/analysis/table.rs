@@ -2,35 +2,19 @@
 //! show.
 //!
 //! Owns: averaging per-run rows and windows over the runs that have them, with the
-//! standard error of the mean over runs (0 when only one run has the point). Fields
+//! standard error of the mean over runs (unknown, NaN, when only one run has the
+//! point; the CSV files write 0 there). Fields
 //! scaled by their elastic value use each run's own elastic reference
 //! ([`RunAnalysis::elastic_mean`]).
 
 use super::run::{RunAnalysis, Window};
 use crate::protocol::RunStart;
 
-/// A run average and its standard error.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Est {
-    /// Mean over runs.
-    pub mean: f64,
-    /// Standard error of the mean (0 for a single run).
-    pub err: f64,
-}
+pub use super::stats::Est;
 
-impl Est {
-    /// Mean and standard error of `v` (NaN mean for no values).
-    pub fn of(v: &[f64]) -> Est {
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let err = if v.len() > 1 {
-            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-            (var / n).sqrt()
-        } else {
-            0.0
-        };
-        Est { mean, err }
-    }
+/// The mean and SE of one column (every table point has at least one run).
+fn est(v: &[f64]) -> Est {
+    Est::of(v).unwrap_or(Est::UNKNOWN)
 }
 
 /// One snapshot time, averaged over runs.
@@ -123,7 +107,7 @@ fn snapshots(runs: &[&RunAnalysis]) -> Vec<SnapshotRow> {
                 .filter_map(|(r, rf)| r.rows.get(k).map(|x| (x.stats, *rf)))
                 .collect();
             let col = |g: &dyn Fn(&super::fields::SnapshotStats, (f64, f64)) -> f64| {
-                Est::of(&rows.iter().map(|(s, rf)| g(s, *rf)).collect::<Vec<_>>())
+                est(&rows.iter().map(|(s, rf)| g(s, *rf)).collect::<Vec<_>>())
             };
             SnapshotRow {
                 tau: row.tau,
@@ -150,9 +134,8 @@ fn windows(runs: &[&RunAnalysis]) -> Vec<WindowRow> {
                 .iter()
                 .filter_map(|ws| ws.iter().find(|x| x.index == w.index))
                 .collect();
-            let col = |g: &dyn Fn(&Window) -> f64| {
-                Est::of(&same.iter().map(|x| g(x)).collect::<Vec<_>>())
-            };
+            let col =
+                |g: &dyn Fn(&Window) -> f64| est(&same.iter().map(|x| g(x)).collect::<Vec<_>>());
             let hist = |pick: &dyn Fn(&Window) -> &Vec<f64>| -> Vec<f64> {
                 (0..pick(w).len())
                     .map(|k| same.iter().map(|x| pick(x)[k]).sum::<f64>() / same.len() as f64)

@@ -33,18 +33,18 @@ pub const STEMS: [&str; 10] = [
     "fig9_phi_mean",
 ];
 
+use crate::analysis::summary::Summary;
 use crate::analysis::table::{Est, SnapshotRow, Table, WindowRow};
 use crate::theory;
 use anyhow::Context;
 use chart::{Chart, Corner, Mark, Series};
-use serde_json::Value;
 use std::path::Path;
 
 /// Draws every figure of `groups` (each a table and its summary) into `dir`.
-pub fn draw(dir: &Path, groups: &[(&Table, &Value)]) -> anyhow::Result<()> {
+pub fn draw(dir: &Path, groups: &[(&Table, &Summary)]) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let tables: Vec<&Table> = groups.iter().map(|g| g.0).collect();
-    let summaries: Vec<&Value> = groups.iter().map(|g| g.1).collect();
+    let summaries: Vec<&Summary> = groups.iter().map(|g| g.1).collect();
     for (name, c) in charts(&tables, &summaries) {
         chart::render(&c, &dir.join(name))?;
     }
@@ -52,7 +52,7 @@ pub fn draw(dir: &Path, groups: &[(&Table, &Value)]) -> anyhow::Result<()> {
 }
 
 /// The charts, by file stem.
-pub fn charts(t: &[&Table], summaries: &[&Value]) -> Vec<(&'static str, Chart)> {
+pub fn charts(t: &[&Table], summaries: &[&Summary]) -> Vec<(&'static str, Chart)> {
     let alpha = t
         .iter()
         .find_map(|x| x.start.as_ref())
@@ -71,7 +71,7 @@ pub fn charts(t: &[&Table], summaries: &[&Value]) -> Vec<(&'static str, Chart)> 
                     .snapshots
                     .iter()
                     .filter(|r| r.tau >= 0.0)
-                    .map(|r| (r.tau, f(r).mean, f(r).err))
+                    .map(|r| (r.tau, f(r).value, f(r).err_or_zero()))
                     .collect(),
                 mark,
                 color: k,
@@ -187,9 +187,7 @@ fn chart(title: &str, x: &str, y: &str, log_y: bool, series: Vec<Series>) -> Cha
 /// differ from it), else N / L^2.
 fn density(t: &Table) -> Option<f64> {
     let s = t.start.as_ref()?;
-    serde_json::from_str::<Value>(&s.meta_json)
-        .ok()
-        .and_then(|m| m["density"].as_f64())
+    crate::analysis::run::scene_density(s)
         .or(Some(f64::from(s.particles) / (s.box_side * s.box_side)))
 }
 
@@ -242,7 +240,7 @@ fn windows(t: &[&Table], f: fn(&WindowRow) -> Est) -> Vec<Series> {
                 .windows
                 .iter()
                 .filter(|w| w.tau >= 0.0)
-                .map(|w| (centre(x, w), f(w).mean, f(w).err))
+                .map(|w| (centre(x, w), f(w).value, f(w).err_or_zero()))
                 .collect(),
             mark: Mark::ErrorDots,
             color: k,
@@ -292,7 +290,7 @@ fn phi_mean(t: &[&Table]) -> Chart {
 /// Fig. 8: P(phi) of the lowest-density MD table (or the first table) at the last
 /// elastic window and at the windows holding tau_st, tau*, the middle and the end of
 /// the rest of the run, with the elastic theory.
-fn p_phi(t: &[&Table], summaries: &[&Value]) -> Chart {
+fn p_phi(t: &[&Table], summaries: &[&Summary]) -> Chart {
     let pick = (0..t.len())
         .filter(|&k| t[k].engine == "md")
         .min_by(|&a, &b| {
@@ -308,12 +306,10 @@ fn p_phi(t: &[&Table], summaries: &[&Value]) -> Chart {
         let mut chosen: Vec<&WindowRow> = el.into_iter().collect();
         if let (Some(first), Some(last)) = (cool.first(), cool.last()) {
             let sm = summaries.get(k);
-            let at = |key: &str| sm.and_then(|v| v[key].as_f64());
-            let from = at("tau_star").unwrap_or(first.tau);
-            let mut times: Vec<f64> = [at("tau_st"), at("tau_star")]
-                .into_iter()
-                .flatten()
-                .collect();
+            let star = sm.and_then(|v| v.numbers.tau_star).map(|e| e.value);
+            let st = sm.and_then(|v| v.numbers.tau_st).map(|e| e.value);
+            let from = star.unwrap_or(first.tau);
+            let mut times: Vec<f64> = [st, star].into_iter().flatten().collect();
             times.extend([(from + last.tau) / 2.0, last.tau]);
             for tau in times {
                 let w = cool.iter().rev().find(|w| w.tau <= tau).unwrap_or(first);

@@ -209,7 +209,7 @@ fn publish_summaries(session: &crate::bus::Session, ledger: &Ledger<RunAnalysis>
         ) else {
             continue;
         };
-        let json = summary(&scene, &engine, &runs).to_string();
+        let json = summary(&scene, &engine, &runs).to_json();
         if let Err(err) = crate::bus::put_result(session, &keys::analysis(&s, &e, &w), json) {
             eprintln!("gran-node analyze: publishing the summary of {scene}/{engine}: {err}");
         }

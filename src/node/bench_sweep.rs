@@ -51,7 +51,12 @@ pub fn run(sweeps: &[Sweep], nodes: &Path, out: &Path, quick: bool) -> anyhow::R
         println!("== {}: {}\n{reading}", sw.name(), dir.display());
     }
     // Every sweep found in OUT, from this run or an earlier one.
-    for sw in [Sweep::Hcs, Sweep::Unstable, Sweep::Stability] {
+    for sw in [
+        Sweep::Hcs,
+        Sweep::Unstable,
+        Sweep::Stability,
+        Sweep::Density,
+    ] {
         let Ok(reading) = std::fs::read_to_string(out.join(sw.name()).join("reading.txt")) else {
             continue;
         };

@@ -43,7 +43,7 @@ struct RunJson<'a> {
     time: f64,
     temperature: f64,
     recollisions: u64,
-    warnings: &'a [String],
+    warnings: Vec<String>,
     wall_seconds: f64,
     particle_steps_per_second: f64,
     collisions_per_second: f64,
@@ -100,7 +100,7 @@ fn run_one(
             let mut stream = publish::stream(s, scene, "dsmc", k, watch, queue)?;
             let report = dsmc.run(&mut Both(&mut c, &mut stream));
             let code = u8::from(report.outcome == Outcome::Stopped);
-            let sink = stream.finish(code, report.collisions, 0.0, &report.warnings.join("; "))?;
+            let sink = stream.finish(code, report.collisions, 0.0, &joined(&report.warnings))?;
             sink.close()
                 .with_context(|| format!("{} run {k}", scene.name))?;
             report
@@ -131,7 +131,7 @@ fn run_one(
             time: report.time,
             temperature: report.temperature,
             recollisions: report.recollisions,
-            warnings: &report.warnings,
+            warnings: report.warnings.iter().map(ToString::to_string).collect(),
             wall_seconds: wall,
             particle_steps_per_second: report.steps as f64 * p.knobs.particles as f64 / wall,
             collisions_per_second: report.collisions as f64 / wall,
@@ -169,4 +169,12 @@ fn summary_line(scene: &Scene, k: u32, r: &DsmcReport, model: Model, wall: f64) 
         wall,
         r.steps as f64 * n / wall.max(1e-9) / 1e6
     )
+}
+
+/// The warnings as the run end's text carries them.
+pub fn joined(w: &[crate::engine::dsmc::Warning]) -> String {
+    w.iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
 }

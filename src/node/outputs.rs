@@ -79,7 +79,7 @@ fn create(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
 }
 
 fn est(e: Est) -> String {
-    format!("{},{}", e.mean, e.err)
+    format!("{},{}", e.value, e.err_or_zero())
 }
 
 fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {

@@ -6,6 +6,8 @@
 //! summary.json` and the figures); a group the analyzer did not write is listed as
 //! missing.
 
+use crate::analysis::stats::Est;
+use crate::analysis::summary::Summary;
 use crate::config::{EngineKind, Scene};
 use crate::theory;
 use anyhow::Context;
@@ -27,11 +29,11 @@ fn paper(s: &Scene) -> Option<[f64; 3]> {
     }
 }
 
-fn num(v: &Value, k: &str) -> String {
-    match (v[k].as_f64(), v[&format!("{k}_err")].as_f64()) {
-        (Some(x), Some(e)) => format!("{x:.4} ± {e:.4}"),
-        (Some(x), None) => format!("{x:.4}"),
-        _ => "null".into(),
+fn num(v: Option<Est>) -> String {
+    match v.map(|e| (e.value, e.known_err())) {
+        Some((x, Some(e))) => format!("{x:.4} ± {e:.4}"),
+        Some((x, None)) => format!("{x:.4}"),
+        None => "null".into(),
     }
 }
 
@@ -43,7 +45,8 @@ fn row(out: &mut String, what: &str, ours: &str, paper: &str, theory: &str) {
 }
 
 /// The table of one scene.
-fn table(out: &mut String, s: &Scene, v: &Value) {
+fn table(out: &mut String, s: &Scene, v: &Summary) {
+    let n = &v.numbers;
     let a = s.restitution;
     let a2 = theory::a2_vne(a);
     let p = paper(s).map(|p| p.map(|x| format!("∼{x}")));
@@ -56,15 +59,15 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
         s.engine,
         super::run::model_statement(s)
     );
-    row(out, "runs", &v["runs"].to_string(), "", "");
-    row(out, "τ_st", &num(v, "tau_st"), &pick(0), "");
-    row(out, "τ*", &num(v, "tau_star"), &pick(1), "");
+    row(out, "runs", &v.runs.to_string(), "", "");
+    row(out, "τ_st", &num(n.tau_st), &pick(0), "");
+    row(out, "τ*", &num(n.tau_star), &pick(1), "");
     let s_perp = theory::s_perp(a, a2, s.box_mfp);
-    row(out, "s_n (the paper's fit)", &num(v, "s_n"), &pick(2), "");
+    row(out, "s_n (the paper's fit)", &num(n.s_n), &pick(2), "");
     row(
         out,
         "s_n, noise-corrected",
-        &num(v, "s_n_corrected"),
+        &num(n.s_n_corrected),
         "",
         &format!("2 s⊥ = {:.4}", 2.0 * s_perp),
     );
@@ -72,21 +75,21 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
     row(
         out,
         "T/T_Haff at τ*",
-        &num(v, "t_over_haff_at_tau_star"),
+        &num(n.t_over_haff_at_tau_star),
         at_most,
         "",
     );
     row(
         out,
         "ζ* (HCS plateau)",
-        &num(v, "zeta_star_measured"),
+        &num(n.zeta_star_measured),
         &format!("{:.4} (Haff line)", theory::zeta0(a)),
         &format!("ζ_eff = {:.4}", theory::zeta_eff(a, a2)),
     );
     row(
         out,
         "a2 (HCS plateau)",
-        &num(v, "a2_hcs"),
+        &num(n.a2_hcs),
         "",
         &format!("{a2:.4} (first Sonine)"),
     );
@@ -94,14 +97,14 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
         row(
             out,
             "g(σ⁺) HCS",
-            &num(v, "g_contact_hcs"),
+            &num(n.g_contact_hcs),
             "",
             &format!("g_HCS = {:.4}", theory::g_hcs(s.density, a)),
         );
         row(
             out,
             "g(σ⁺) elastic",
-            &num(v, "g_contact_elastic"),
+            &num(n.g_contact_elastic),
             "",
             &format!("g0 = {:.4}", theory::g0_henderson(s.density)),
         );
@@ -109,14 +112,14 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
     row(
         out,
         "⟨φ⟩_el / π",
-        &num(v, "phi_mean_elastic_over_pi"),
+        &num(n.phi_mean_elastic_over_pi),
         "0.59 (107°)",
         &format!("{:.4}", theory::phi_mean_elastic_over_pi()),
     );
     row(
         out,
         "elastic collision rate / theory",
-        &num(v, "collision_rate_elastic_over_theory"),
+        &num(n.collision_rate_elastic_over_theory),
         "",
         "1",
     );
@@ -127,7 +130,7 @@ fn table(out: &mut String, s: &Scene, v: &Value) {
         "",
         &format!("L_c = {:.2} λ_H", theory::lc_over_lambda_h(a, a2)),
     );
-    row(out, "complete", &v["complete"].to_string(), "", "");
+    row(out, "complete", &v.complete.to_string(), "", "");
     out.push_str("</table>\n");
 }
 
@@ -203,7 +206,7 @@ pub fn write(dir: &Path, scenes: &[Scene], wall: f64, failures: &[String]) -> an
             .join("summary.json");
         match std::fs::read_to_string(&p) {
             Ok(text) => {
-                let v: Value = serde_json::from_str(&text)
+                let v: Summary = serde_json::from_str(&text)
                     .with_context(|| format!("reading {}", p.display()))?;
                 table(&mut out, s, &v);
             }

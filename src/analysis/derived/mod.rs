@@ -8,7 +8,8 @@
 //!   length). The baseline m0 is the mean a2 over tau in [5, 10] (the first 5 tau relax
 //!   the elastic start), with its error likewise.
 //! - **Clustering onset** tau_cl: the first snapshot where the run-averaged density
-//!   contrast delta/n_H reaches 0.5: cell densities then differ from n_H by half of it
+//!   contrast delta/n_H, above its warm-up noise floor ([`above_noise`]), reaches 0.5
+//!   (with 4000 disks in 900 cells the Poisson contrast alone is 0.47): cell densities then differ from n_H by half of it
 //!   (the paper: clusters form from tau\* on, while at tau\* itself delta "has not
 //!   increased much"). The threshold is on the contrast itself, not on delta/delta_el:
 //!   the noise level delta_el falls as 1/sqrt(N), so a threshold relative to it would
@@ -39,23 +40,17 @@ pub const CONTRAST: f64 = 0.5;
 /// ever reaches [`CONTRAST`] (tau >= 5). The floor matters in small boxes: with N = 1000
 /// disks in 900 cells the Poisson contrast alone is about 0.95.
 pub fn clustered(runs: &[&RunAnalysis]) -> bool {
-    let floors: Vec<f64> = runs
-        .iter()
-        .filter_map(|r| r.elastic_mean(|s| s.delta))
-        .collect();
-    let floor = if floors.is_empty() {
-        0.0
-    } else {
-        mean(&floors)
-    };
-    a2_series(runs)
-        .delta
-        .iter()
-        .any(|&d| (d * d - floor * floor).max(0.0).sqrt() >= CONTRAST)
+    a2_series(runs).delta.iter().any(|&d| d >= CONTRAST)
+}
+
+/// The contrast `delta` above the noise floor `floor`: sqrt(delta^2 - floor^2), 0 below.
+pub fn above_noise(delta: f64, floor: f64) -> f64 {
+    (delta * delta - floor * floor).max(0.0).sqrt()
 }
 
 /// The a2 of each run on the snapshot times all runs share, tau >= 5, and the run
-/// average of the density contrast delta/n_H there.
+/// average of the density contrast delta/n_H there, above the runs' mean warm-up noise
+/// floor ([`above_noise`]).
 struct A2 {
     tau: Vec<f64>,
     runs: Vec<Vec<f64>>,
@@ -76,15 +71,20 @@ fn a2_series(runs: &[&RunAnalysis]) -> A2 {
         .filter(|(k, r)| r.tau >= 5.0 && runs.iter().all(|x| x.rows.contains_key(k)))
         .map(|(k, r)| (*k, r.tau))
         .collect();
+    let floors: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.elastic_mean(|s| s.delta))
+        .collect();
+    let floor = if floors.is_empty() {
+        0.0
+    } else {
+        mean(&floors)
+    };
     let delta = keys
         .iter()
         .map(|k| {
-            mean(
-                &runs
-                    .iter()
-                    .map(|r| r.rows[&k.0].stats.delta)
-                    .collect::<Vec<_>>(),
-            )
+            let d: Vec<f64> = runs.iter().map(|r| r.rows[&k.0].stats.delta).collect();
+            above_noise(mean(&d), floor)
         })
         .collect();
     A2 {
@@ -133,9 +133,9 @@ impl A2 {
             .collect()
     }
 
-    /// The maximum of the smoothed a2 before the clusters form, and its rise above the
-    /// baseline in combined standard errors.
-    fn tau_star(&self, dtau: f64) -> Option<(f64, f64)> {
+    /// The maximum of the smoothed a2 before the clusters form: (tau\*, M(tau\*), its
+    /// rise above the baseline in combined standard errors).
+    fn tau_star(&self, dtau: f64) -> Option<(f64, f64, f64)> {
         let base = self.within(5.0, 10.0);
         if base.len() < 2 {
             return None;
@@ -160,7 +160,7 @@ impl A2 {
         } else {
             0.0
         };
-        (t <= t_cl - dtau / 2.0).then_some((t, rise))
+        (t <= t_cl - dtau / 2.0).then_some((t, m, rise))
     }
 
     /// The hinge of the constant-then-line fit of the run-averaged a2 over [5, end].
@@ -200,6 +200,8 @@ pub struct Times {
     pub st: Option<f64>,
     /// (M(tau\*) - m0) over their combined standard error.
     pub rise_se: Option<f64>,
+    /// M(tau\*): the smoothed, run-averaged a2 at its maximum.
+    pub a2_max: Option<f64>,
 }
 
 /// tau\*, tau_st and the significance of the a2 maximum, of a set of runs.
@@ -210,7 +212,8 @@ pub fn times(runs: &[&RunAnalysis], dtau: f64) -> Times {
     Times {
         star,
         st: star.and_then(|s| a.hinge(s, dtau)),
-        rise_se: found.map(|f| f.1),
+        rise_se: found.map(|f| f.2),
+        a2_max: found.map(|f| f.1),
     }
 }
 

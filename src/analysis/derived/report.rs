@@ -1,8 +1,8 @@
 //! The derived numbers of one scene and engine with their bootstrap errors.
 //!
-//! Owns: tau\*, tau_st, s_n (literal and corrected, see [`super::growth`]) and T/T_Haff
+//! Owns: tau\*, tau_st, `a2_max` (the smoothed a2 at tau\*), s_n (literal and corrected, see [`super::growth`]) and T/T_Haff
 //! at tau_st and tau\* four ways, each with `_err` the bootstrap standard error over runs
-//! ([`crate::analysis::resample`]): every resample re-applies the whole rule, tau\* found
+//! ([`crate::analysis::stats`]): every resample re-applies the whole rule, tau\* found
 //! again included, so the error of s_n and T/T_Haff carries the uncertainty of the time
 //! they are read at.
 //! - T/T_Haff: per run, T at the snapshot nearest the time over exp(-2 z tau) with the
@@ -13,18 +13,15 @@
 
 use super::growth::{self, Fit};
 use super::{Times, times};
-use crate::analysis::resample::bootstrap;
 use crate::analysis::run::RunAnalysis;
+use crate::analysis::stats::bootstrap;
+use crate::analysis::stats::{Est, mean};
+use crate::analysis::summary::{Numbers, Windows};
 use crate::theory;
-use serde_json::{Value, json};
 
-/// The T/T_Haff variants: key suffix, whether zeta_eff (else zeta*), whether granular.
-const HAFF: [(&str, bool, bool); 4] = [
-    ("", false, false),
-    ("_sonine", true, false),
-    ("_granular", false, true),
-    ("_granular_sonine", true, true),
-];
+/// The T/T_Haff variants, in the order of the summary's keys (plain, `_sonine`,
+/// `_granular`, `_granular_sonine`): whether zeta_eff (else zeta\*), whether granular.
+const HAFF: [(bool, bool); 4] = [(false, false), (true, false), (false, true), (true, true)];
 
 /// The derived numbers and their errors.
 #[derive(Debug, Clone)]
@@ -35,28 +32,13 @@ pub struct Derived {
     pub literal: Vec<Fit>,
     /// Every run's corrected fit.
     pub corrected: Vec<Fit>,
-    /// (key, value, bootstrap error) of each number.
-    pub values: Vec<(String, Option<f64>, Option<f64>)>,
+    /// Each number of [`numbers`], in its order, with its bootstrap error.
+    values: Vec<Option<Est>>,
 }
 
-/// The names of the bootstrapped numbers, in the order [`numbers`] gives them.
-fn names() -> Vec<String> {
-    let mut v: Vec<String> = ["tau_star", "tau_st", "s_n", "s_n_corrected"]
-        .map(String::from)
-        .to_vec();
-    for at in ["tau_st", "tau_star"] {
-        for (suffix, _, _) in HAFF {
-            v.push(format!("t_over_haff_at_{at}{suffix}"));
-        }
-    }
-    v
-}
-
-fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-/// The numbers of the runs `runs[idx]`, `corrected` holding each run's corrected rate.
+/// tau\*, tau_st, a2_max, s_n, s_n_corrected, then T/T_Haff at tau_st and at tau\*
+/// ([`HAFF`] order) of the runs `runs[idx]`, `corrected` holding each run's corrected
+/// rate.
 fn numbers(
     runs: &[&RunAnalysis],
     corrected: &[Option<f64>],
@@ -73,9 +55,9 @@ fn numbers(
             .collect()
     });
     let corr: Vec<f64> = idx.iter().filter_map(|&i| corrected[i]).collect();
-    let mut v = vec![t.star, t.st, mean(&literal), mean(&corr)];
+    let mut v = vec![t.star, t.st, t.a2_max, mean(&literal), mean(&corr)];
     for at in [t.st, t.star] {
-        for (_, sonine, granular) in HAFF {
+        for (sonine, granular) in HAFF {
             let z = if sonine { zetas.1 } else { zetas.0 };
             v.push(haff_ratio(&pick, at, z, granular));
         }
@@ -98,11 +80,15 @@ pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64) -> Derived {
     let err = bootstrap(runs.len(), |idx| {
         numbers(runs, &corrected, idx, dtau, zetas)
     });
-    let values = names()
+    let values = value
         .into_iter()
-        .zip(value)
         .zip(err)
-        .map(|((k, v), e)| (k, v, v.and(e)))
+        .map(|(v, e)| {
+            v.map(|value| Est {
+                value,
+                err: e.unwrap_or(f64::NAN),
+            })
+        })
         .collect();
     Derived {
         times: t,
@@ -117,22 +103,25 @@ pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64) -> Derived {
 }
 
 impl Derived {
-    /// Writes the numbers, their `_err` siblings, `tau_star_rise_se` and the fit windows
-    /// (`windows.s_n_fit_per_run`, `windows.s_n_corrected_fit_per_run`) into `v`.
-    pub fn write(&self, v: &mut Value) {
-        for (k, val, err) in &self.values {
-            v[k] = json!(val);
-            v[format!("{k}_err")] = json!(err);
-        }
-        v["tau_star_rise_se"] = json!(self.times.rise_se.filter(|r| r.is_finite()));
+    /// Puts the numbers and the s_n fit windows into a summary's.
+    pub fn fill(&self, n: &mut Numbers, w: &mut Windows) {
+        let v = |k: usize| self.values.get(k).copied().flatten();
+        n.tau_star = v(0);
+        n.tau_st = v(1);
+        n.a2_max = v(2);
+        n.s_n = v(3);
+        n.s_n_corrected = v(4);
+        n.t_over_haff_at_tau_st = v(5);
+        n.t_over_haff_at_tau_st_sonine = v(6);
+        n.t_over_haff_at_tau_st_granular = v(7);
+        n.t_over_haff_at_tau_st_granular_sonine = v(8);
+        n.t_over_haff_at_tau_star = v(9);
+        n.t_over_haff_at_tau_star_sonine = v(10);
+        n.t_over_haff_at_tau_star_granular = v(11);
+        n.t_over_haff_at_tau_star_granular_sonine = v(12);
         let windows = |f: &[Fit]| f.iter().map(|f| f.window).collect::<Vec<_>>();
-        v["windows"]["s_n_fit_per_run"] = json!(windows(&self.literal));
-        v["windows"]["s_n_corrected_fit_per_run"] = json!(windows(&self.corrected));
-    }
-
-    /// The value of `key`, if derived.
-    pub fn get(&self, key: &str) -> Option<f64> {
-        self.values.iter().find(|x| x.0 == key).and_then(|x| x.1)
+        w.s_n_fit_per_run = windows(&self.literal);
+        w.s_n_corrected_fit_per_run = windows(&self.corrected);
     }
 }
 

@@ -127,7 +127,8 @@ fn t_over_haff_comes_four_ways_at_tau_st_and_tau_star() {
     // zeta_eff ones exp(-2 (zeta* - zeta_eff) tau) at the snapshot nearest the time.
     let runs: Vec<RunAnalysis> = (0..8).map(|s| started(run(s, 0.003))).collect();
     let refs: Vec<&RunAnalysis> = runs.iter().collect();
-    let v = crate::analysis::summary::summary("s", "md", &refs);
+    let v =
+        serde_json::to_value(crate::analysis::summary::summary("s", "md", &refs)).expect("json");
     let z_eff = crate::theory::zeta_eff(0.9, crate::theory::a2_vne(0.9));
     for at in ["tau_st", "tau_star"] {
         let t = v[at].as_f64().expect("time");
@@ -161,7 +162,8 @@ fn a_clustered_gas_without_tau_st_has_no_plateau_values() {
         .collect();
     let refs: Vec<&RunAnalysis> = flat.iter().collect();
     assert!(clustered(&refs));
-    let s = crate::analysis::summary::summary("flat", "md", &refs);
+    let s =
+        serde_json::to_value(crate::analysis::summary::summary("flat", "md", &refs)).expect("json");
     assert!(
         s["tau_st"].is_null() && s["zeta_star_measured"].is_null(),
         "{s}"
@@ -187,7 +189,8 @@ fn a_clustered_gas_without_tau_st_has_no_plateau_values() {
         .collect();
     let refs: Vec<&RunAnalysis> = stable.iter().collect();
     assert!(!clustered(&refs));
-    let s = crate::analysis::summary::summary("stable", "md", &refs);
+    let s = serde_json::to_value(crate::analysis::summary::summary("stable", "md", &refs))
+        .expect("json");
     assert!(
         (s["a2_hcs"].as_f64().expect("a2_hcs") + 0.03).abs() < 1e-12,
         "{s}"

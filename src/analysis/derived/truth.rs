@@ -6,8 +6,8 @@
 use super::growth;
 use super::synthetic::{Growth, a2_curve, clusters};
 use super::times;
-use crate::analysis::resample::bootstrap;
 use crate::analysis::run::RunAnalysis;
+use crate::analysis::stats::bootstrap;
 
 /// Mean, sample SD and standard error of the mean.
 fn stats(v: &[f64]) -> (f64, f64, f64) {

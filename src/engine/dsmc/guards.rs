@@ -110,24 +110,56 @@ impl Guards {
         worst
     }
 
-    /// The warnings so far.
-    pub fn warnings(&self) -> Vec<String> {
-        let mut w = Vec::new();
-        if let Some(per) = self.few {
-            w.push(format!(
-                "few particles: {per:.1} simulated particles per cell on average (below {MIN_PER_CELL}); collision statistics are poor"
-            ));
+    /// The warnings so far, in a fixed order (few particles, time step, cell size).
+    pub fn warnings(&self) -> Vec<Warning> {
+        let few = self.few.map(|per_cell| Warning::FewParticles { per_cell });
+        let dt = self.dt.map(|(tau, ratio)| Warning::TimeStep { tau, ratio });
+        let cell = self
+            .cell
+            .map(|(tau, ratio)| Warning::CellSize { tau, ratio });
+        [few, dt, cell].into_iter().flatten().collect()
+    }
+}
+
+/// A guard that fired, with the tau it first fired at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Warning {
+    /// Fewer than [`MIN_PER_CELL`] simulated particles per cell on average.
+    FewParticles {
+        /// Particles per cell.
+        per_cell: f64,
+    },
+    /// dt above [`MAX_DT_OVER_MFT`] local mean free times.
+    TimeStep {
+        /// When it first fired.
+        tau: f64,
+        /// dt over the local mean free time then.
+        ratio: f64,
+    },
+    /// A cell side above the local mean free path.
+    CellSize {
+        /// When it first fired.
+        tau: f64,
+        /// Cell side over the local mean free path then.
+        ratio: f64,
+    },
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Warning::FewParticles { per_cell } => write!(
+                f,
+                "few particles: {per_cell:.1} simulated particles per cell on average (below {MIN_PER_CELL}); collision statistics are poor"
+            ),
+            Warning::TimeStep { tau, ratio } => write!(
+                f,
+                "time step: from tau = {tau:.1}, dt reached {ratio:.2} local mean free times in some cell (above {MAX_DT_OVER_MFT})"
+            ),
+            Warning::CellSize { tau, ratio } => write!(
+                f,
+                "cell size: from tau = {tau:.1}, a cell side reached {ratio:.2} local mean free paths (above 1)"
+            ),
         }
-        if let Some((tau, r)) = self.dt {
-            w.push(format!(
-                "time step: from tau = {tau:.1}, dt reached {r:.2} local mean free times in some cell (above {MAX_DT_OVER_MFT})"
-            ));
-        }
-        if let Some((tau, r)) = self.cell {
-            w.push(format!(
-                "cell size: from tau = {tau:.1}, a cell side reached {r:.2} local mean free paths (above 1)"
-            ));
-        }
-        w
     }
 }

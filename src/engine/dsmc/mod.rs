@@ -24,6 +24,7 @@ pub mod guards;
 mod params;
 mod state;
 
+pub use guards::Warning;
 pub use params::{DsmcKnobs, DsmcParams, Model};
 
 use super::{CollisionRecord, Control, Observer, Snapshot};
@@ -68,7 +69,7 @@ pub struct DsmcReport {
     /// Collisions of a pair whose members had last collided with each other.
     pub recollisions: u64,
     /// Guard warnings (each kind once, with the tau it first fired at).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<guards::Warning>,
 }
 
 /// One DSMC run.

@@ -4,43 +4,31 @@
 //! Owns: turning [`Point`]s into [`Chart`]s (plain data; `figures::chart` draws them)
 //! and the error of a point against the reference.
 
-use super::Point;
 use super::plan::Sweep;
+use super::{Point, Q, q};
+use crate::engine::dsmc::Warning;
 use crate::figures::chart::{Chart, Corner, Mark, Series};
 use crate::theory;
 
-/// |value − reference| of summary key `key` and its standard error (both errors
-/// combined); `reference` None means the key's theory value `theory`.
-pub fn error(p: &Point, reference: Option<&Point>, key: &str, theory: f64) -> Option<(f64, f64)> {
-    let (v, e) = value(p, key)?;
+/// |value − reference| of `key` and its standard error (both errors combined);
+/// `reference` None means the key's theory value `theory`.
+pub fn error(p: &Point, reference: Option<&Point>, key: Q, theory: f64) -> Option<(f64, f64)> {
+    let (v, e) = p.get(key)?;
     let (r, re) = match reference {
-        Some(r) => value(r, key)?,
+        Some(r) => r.get(key)?,
         None => (theory, 0.0),
     };
     Some(((v - r).abs(), e.hypot(re)))
 }
 
-/// A point's number: a summary key, or "hcs_rate", or "curve" (not here).
-fn value(p: &Point, key: &str) -> Option<(f64, f64)> {
-    match key {
-        "onset" => p
-            .onset
-            .mean
-            .is_finite()
-            .then_some((p.onset.mean, p.onset.err)),
-        "hcs_rate" => p
-            .hcs_rate
-            .mean
-            .is_finite()
-            .then_some((p.hcs_rate.mean, p.hcs_rate.err)),
-        _ => p.get(key),
-    }
+fn value(p: &Point, key: Q) -> Option<(f64, f64)> {
+    p.get(key)
 }
 
 /// RMS over τ ≥ τ_cl,ref (the reference's clustering onset) of ln(n_M/n_H) against the reference's (the clustered part,
 /// where the curves are above their homogeneous noise level).
 pub fn curve_error(p: &Point, r: &Point) -> Option<f64> {
-    let from = value(r, "onset")?.0;
+    let from = value(r, q::ONSET)?.0;
     let d: Vec<f64> = p
         .clustering
         .iter()
@@ -149,14 +137,15 @@ pub fn charts(sweep: Sweep, points: &[Point]) -> Vec<(String, Chart)> {
         Sweep::Hcs => hcs(points),
         Sweep::Unstable => unstable(points),
         Sweep::Stability => stability(points),
+        Sweep::Density => super::density::charts(points),
     }
 }
 
 fn hcs(points: &[Point]) -> Vec<(String, Chart)> {
     let r = points.first();
-    let z = |p: &Point| error(p, r, "zeta_star_measured", 0.0);
-    let a = |p: &Point| error(p, r, "a2_hcs", 0.0);
-    let rate = |p: &Point| error(p, None, "hcs_rate", 1.0);
+    let z = |p: &Point| error(p, r, q::ZETA, 0.0);
+    let a = |p: &Point| error(p, r, q::A2, 0.0);
+    let rate = |p: &Point| error(p, None, q::HCS_RATE, 1.0);
     let mut rate_chart = vs_wall(points, &rate, "HCS collision rate / Boltzmann");
     let walls: Vec<f64> = points.iter().map(|p| p.wall).collect();
     let (w0, w1) = walls
@@ -221,8 +210,8 @@ fn hcs(points: &[Point]) -> Vec<(String, Chart)> {
 
 fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
     let r = points.first();
-    let ts = |p: &Point| error(p, r, "onset", 0.0);
-    let sn = |p: &Point| error(p, r, "s_n_corrected", 0.0);
+    let ts = |p: &Point| error(p, r, q::ONSET, 0.0);
+    let sn = |p: &Point| error(p, r, q::S_N_CORRECTED, 0.0);
     let cv = |p: &Point| curve_error(p, r?).map(|c| (c, 0.0));
     let md: Vec<&Point> = points.iter().filter(|p| p.engine() == "md").collect();
     // DSMC's instability grows from its own particle noise (amplitude ~ N_sim^-1/2),
@@ -230,7 +219,7 @@ fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
     // many disks, N = (L/λ_H)²/(8n): the same noise level.
     let noise_n =
         |p: &Point| p.variant.scene.box_mfp.powi(2) / 8.0 / p.variant.scene.dsmc.particles as f64;
-    let by_n = |key: &str| -> Vec<Series> {
+    let by_n = |key: Q| -> Vec<Series> {
         let pts = md.iter().filter_map(|p| {
             let (v, e) = value(p, key)?;
             Some((p.variant.x, v, e))
@@ -286,7 +275,7 @@ fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
                 "density n (MD); 800/N_sim (DSMC)",
                 "τ_cl",
                 (true, false),
-                by_n("onset"),
+                by_n(q::ONSET),
             ),
         ),
         (
@@ -296,7 +285,7 @@ fn unstable(points: &[Point]) -> Vec<(String, Chart)> {
                 "density n (MD); 800/N_sim (DSMC)",
                 "s_n corrected",
                 (true, false),
-                by_n("s_n_corrected"),
+                by_n(q::S_N_CORRECTED),
             ),
         ),
         (
@@ -368,10 +357,14 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
     let ds: Vec<&Point> = points.iter().filter(|p| p.engine() == "dsmc").collect();
     let mut dmap = Vec::new();
     // Which guards fired in any run of the point (at any tau).
-    let fired = |p: &Point, kind: &str| {
-        p.runs
-            .iter()
-            .any(|r| r.warnings.iter().any(|w| w.starts_with(kind)))
+    let fired = |p: &Point, dt: bool| {
+        p.runs.iter().any(|r| {
+            r.warnings.iter().any(|w| match w {
+                Warning::TimeStep { .. } => dt,
+                Warning::CellSize { .. } => !dt,
+                Warning::FewParticles { .. } => false,
+            })
+        })
     };
     let classes = [
         ("no warning", Mark::Points, 2, (false, false)),
@@ -382,7 +375,7 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
     for (label, mark, color, class) in classes {
         let pts = ds
             .iter()
-            .filter(|p| (fired(p, "time step"), fired(p, "cell size")) == class)
+            .filter(|p| (fired(p, true), fired(p, false)) == class)
             .map(|p| (p.variant.x, p.variant.y, 0.0))
             .collect();
         dmap.push(Series {
@@ -395,7 +388,7 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
     dmap.push(room(0.3, 16.0));
     let mut cells: Vec<f64> = ds.iter().map(|p| p.variant.y).collect();
     cells.dedup();
-    let per_cell = |key: &str| -> Vec<Series> {
+    let per_cell = |key: Q| -> Vec<Series> {
         cells
             .iter()
             .enumerate()
@@ -452,7 +445,7 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
                 "Δt (mean free times)",
                 "τ_cl (δ/n_H = 0.5)",
                 (true, false),
-                per_cell("onset"),
+                per_cell(q::ONSET),
             ),
         ),
         (
@@ -462,7 +455,7 @@ fn stability(points: &[Point]) -> Vec<(String, Chart)> {
                 "Δt (mean free times)",
                 "s_n corrected",
                 (true, false),
-                per_cell("s_n_corrected"),
+                per_cell(q::S_N_CORRECTED),
             ),
         ),
     ]

@@ -9,12 +9,14 @@
 //! is what it costs on this machine.
 
 pub mod charts;
+pub mod density;
 pub mod output;
 pub mod plan;
 
 use crate::analysis::run::RunAnalysis;
-use crate::analysis::summary::summary;
-use crate::analysis::table::{Est, table};
+use crate::analysis::stats::Est;
+use crate::analysis::summary::{Numbers, Summary, summary};
+use crate::analysis::table::table;
 use crate::bus::publish::run_start;
 use crate::config::{EngineKind, Scene};
 use crate::engine::dsmc::Dsmc;
@@ -26,7 +28,6 @@ use crate::theory;
 use anyhow::Context;
 use cpu_time::ProcessTime;
 use rayon::prelude::*;
-use serde_json::Value;
 use std::time::Instant;
 
 /// One configuration to run: a scene (its `runs` replicas) and where it is charted.
@@ -52,7 +53,7 @@ pub struct RunOutcome {
     /// Tau reached.
     pub tau: f64,
     /// DSMC guard warnings (each once, with the tau it first fired at).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<crate::engine::dsmc::Warning>,
 }
 
 /// What a variant gave.
@@ -65,34 +66,80 @@ pub struct Point {
     /// CPU seconds of all its runs.
     pub cpu: f64,
     /// The analysis summary (as in summary.json).
-    pub summary: Value,
+    pub summary: Summary,
     /// HCS collisions per unit time over the Boltzmann-Sonine rate 2nσ√(πT)(1 − a2/16),
     /// on the HCS plateau; mean and SE over runs.
     pub hcs_rate: Est,
     /// Clustering onset: per run the first tau >= 10 where the density contrast
-    /// delta/n_H reaches 0.5 (the rule behind tau*); mean and SE over the runs that
+    /// delta/n_H above its warm-up noise floor reaches 0.5 (the rule behind tau*); mean and SE over the runs that
     /// cluster.
     pub onset: Est,
     /// Runs that never reached the contrast.
     pub unclustered: usize,
     /// Run-averaged n_M/n_H per snapshot: (tau, mean).
     pub clustering: Vec<(f64, f64)>,
+    /// delta_u / delta_u^el at the snapshot nearest tau = 100 (NaN if none within 1).
+    pub delta_u_100: Est,
     /// Per run.
     pub runs: Vec<RunOutcome>,
 }
 
 impl Point {
-    /// A summary number and its error (None when null).
-    pub fn get(&self, key: &str) -> Option<(f64, f64)> {
-        let v = self.summary[key].as_f64()?;
-        let e = self.summary[format!("{key}_err")].as_f64().unwrap_or(0.0);
-        Some((v, e))
+    /// A number of the point and its error (0 when not known); None when it has none.
+    pub fn get(&self, q: Q) -> Option<(f64, f64)> {
+        let e = match q {
+            Q::Num(f) => f(&self.summary.numbers)?,
+            Q::Onset => self.onset,
+            Q::HcsRate => self.hcs_rate,
+            Q::DeltaU100 => self.delta_u_100,
+        };
+        e.value.is_finite().then(|| (e.value, e.err_or_zero()))
     }
 
     /// Engine name.
     pub fn engine(&self) -> &'static str {
         self.variant.scene.engine.as_str()
     }
+}
+
+/// A number a point can be judged by: one of the summary's, or one the sweep measures.
+#[derive(Debug, Clone, Copy)]
+pub enum Q {
+    /// A summary number.
+    Num(fn(&Numbers) -> Option<Est>),
+    /// The clustering onset tau_cl ([`Point::onset`]).
+    Onset,
+    /// The HCS collision rate over Boltzmann-Sonine's ([`Point::hcs_rate`]).
+    HcsRate,
+    /// delta_u / delta_u^el at tau = 100.
+    DeltaU100,
+}
+
+/// The numbers the sweeps read.
+pub mod q {
+    use super::Q;
+    /// zeta* on the plateau.
+    pub const ZETA: Q = Q::Num(|n| n.zeta_star_measured);
+    /// a2 on the plateau.
+    pub const A2: Q = Q::Num(|n| n.a2_hcs);
+    /// tau*.
+    pub const TAU_STAR: Q = Q::Num(|n| n.tau_star);
+    /// tau_st.
+    pub const TAU_ST: Q = Q::Num(|n| n.tau_st);
+    /// The smoothed a2 at tau*.
+    pub const A2_MAX: Q = Q::Num(|n| n.a2_max);
+    /// The paper's s_n.
+    pub const S_N: Q = Q::Num(|n| n.s_n);
+    /// The noise-corrected s_n.
+    pub const S_N_CORRECTED: Q = Q::Num(|n| n.s_n_corrected);
+    /// T/T_Haff at tau* (total energy, zeta*).
+    pub const HAFF_AT_TAU_STAR: Q = Q::Num(|n| n.t_over_haff_at_tau_star);
+    /// tau_cl.
+    pub const ONSET: Q = Q::Onset;
+    /// The HCS collision rate.
+    pub const HCS_RATE: Q = Q::HcsRate;
+    /// delta_u / delta_u^el at tau = 100.
+    pub const DELTA_U_100: Q = Q::DeltaU100;
 }
 
 /// Feeds encoded messages straight into one run's analysis.
@@ -142,8 +189,14 @@ pub fn run(v: Variant) -> anyhow::Result<Point> {
     let engine = s.engine.as_str();
     let summary = summary(&s.name, engine, &refs);
     let t = table(&s.name, engine, &refs);
-    let clustering = t.snapshots.iter().map(|r| (r.tau, r.n_max.mean)).collect();
-    let end = summary["tau_st"].as_f64().unwrap_or(f64::INFINITY);
+    let clustering = t.snapshots.iter().map(|r| (r.tau, r.n_max.value)).collect();
+    let delta_u_100 = t
+        .snapshots
+        .iter()
+        .filter(|r| (r.tau - 100.0).abs() <= 1.0)
+        .min_by(|a, b| (a.tau - 100.0).abs().total_cmp(&(b.tau - 100.0).abs()))
+        .map_or(Est::UNKNOWN, |r| r.delta_u_over_el);
+    let end = summary.numbers.tau_st.map_or(f64::INFINITY, |e| e.value);
     let rates: Vec<f64> = refs
         .iter()
         .filter_map(|r| hcs_rate(r, s.density, end))
@@ -151,13 +204,14 @@ pub fn run(v: Variant) -> anyhow::Result<Point> {
     let onsets: Vec<f64> = refs.iter().filter_map(|r| onset(r)).collect();
     Ok(Point {
         unclustered: refs.len() - onsets.len(),
-        onset: Est::of(&onsets),
-        hcs_rate: Est::of(&rates),
+        onset: Est::of(&onsets).unwrap_or(Est::UNKNOWN),
+        hcs_rate: Est::of(&rates).unwrap_or(Est::UNKNOWN),
         variant: v,
         wall,
         cpu,
         summary,
         clustering,
+        delta_u_100,
         runs,
     })
 }
@@ -193,7 +247,7 @@ fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
         crate::engine::dsmc::Outcome::Completed => "completed",
         crate::engine::dsmc::Outcome::Stopped => "stopped",
     };
-    stream.finish(0, r.collisions, 0.0, &r.warnings.join("; "))?;
+    stream.finish(0, r.collisions, 0.0, &super::dsmc::joined(&r.warnings))?;
     let o = RunOutcome {
         outcome,
         tau: r.tau,
@@ -202,11 +256,14 @@ fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     Ok((an, o))
 }
 
-/// First tau >= 10 with delta/n_H >= [`CONTRAST`](crate::analysis::derived::CONTRAST).
+/// First tau >= 10 where delta/n_H above the run's warm-up noise floor reaches
+/// [`CONTRAST`](crate::analysis::derived::CONTRAST).
 fn onset(r: &RunAnalysis) -> Option<f64> {
+    use crate::analysis::derived::{CONTRAST, above_noise};
+    let floor = r.elastic_mean(|s| s.delta).unwrap_or(0.0);
     r.rows
         .values()
-        .find(|x| x.tau >= 10.0 && x.stats.delta >= crate::analysis::derived::CONTRAST)
+        .find(|x| x.tau >= 10.0 && above_noise(x.stats.delta, floor) >= CONTRAST)
         .map(|x| x.tau)
 }
 

@@ -4,9 +4,9 @@
 //! Owns: file layout under `DIR/<sweep>/` and the reading's sentences (every number
 //! in them comes from this run's points).
 
-use super::Point;
 use super::charts::{curve_error, error};
 use super::plan::Sweep;
+use super::{Point, q};
 use crate::theory;
 use anyhow::Context;
 use std::fmt::Write as _;
@@ -19,9 +19,9 @@ onset,onset_err,unclustered,curve_rms,completed,collapsed,tau_reached_min,warnin
 /// The clustering onset, when some run clustered.
 fn onset(p: &Point) -> Option<(f64, f64)> {
     p.onset
-        .mean
+        .value
         .is_finite()
-        .then_some((p.onset.mean, p.onset.err))
+        .then_some((p.onset.value, p.onset.err))
 }
 
 fn opt(v: Option<(f64, f64)>) -> String {
@@ -41,17 +41,17 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
     let done = p.runs.iter().filter(|r| r.outcome == "completed").count();
     let collapsed = p.runs.iter().filter(|r| r.outcome == "collapsed").count();
     let reached = p.runs.iter().map(|r| r.tau).fold(f64::INFINITY, f64::min);
-    let mut warnings: Vec<&str> = p
+    let mut warnings: Vec<String> = p
         .runs
         .iter()
-        .flat_map(|r| r.warnings.iter().map(String::as_str))
+        .flat_map(|r| r.warnings.iter().map(ToString::to_string))
         .collect();
     warnings.dedup();
     let rate = p
         .hcs_rate
-        .mean
+        .value
         .is_finite()
-        .then_some((p.hcs_rate.mean, p.hcs_rate.err));
+        .then_some((p.hcs_rate.value, p.hcs_rate.err));
     format!(
         "{},{},{},{n},{},{:.3},{},{dt},{cell},{},{},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{done},{collapsed},{reached},\"{}\"",
         p.variant.group.replace(',', ";"),
@@ -64,12 +64,12 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
         s.md.tc.map_or(String::new(), |t| t.to_string()),
         p.wall,
         p.cpu,
-        opt(p.get("zeta_star_measured")),
-        opt(p.get("a2_hcs")),
+        opt(p.get(q::ZETA)),
+        opt(p.get(q::A2)),
         opt(rate),
-        opt(p.get("tau_star")),
-        opt(p.get("s_n")),
-        opt(p.get("s_n_corrected")),
+        opt(p.get(q::TAU_STAR)),
+        opt(p.get(q::S_N)),
+        opt(p.get(q::S_N_CORRECTED)),
         opt(onset(p)),
         p.unclustered,
         reference
@@ -83,14 +83,15 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
 pub fn write(dir: &Path, sweep: Sweep, points: &[Point]) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let reference = match sweep {
-        Sweep::Stability => None,
+        Sweep::Stability | Sweep::Density => None,
         _ => points.first(),
     };
     let mut csv = String::from(HEADER) + "\n";
     for p in points {
         csv += &(row(p, reference) + "\n");
     }
-    let summaries: Vec<&serde_json::Value> = points.iter().map(|p| &p.summary).collect();
+    let summaries: Vec<&crate::analysis::summary::Summary> =
+        points.iter().map(|p| &p.summary).collect();
     let path = dir.join("summaries.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summaries)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
@@ -100,6 +101,15 @@ pub fn write(dir: &Path, sweep: Sweep, points: &[Point]) -> anyhow::Result<Strin
     for (stem, c) in super::charts::charts(sweep, points) {
         if crate::figures::chart::render(&c, &dir.join(&stem))? {
             stems.push(stem);
+        }
+    }
+    if sweep == Sweep::Density {
+        for (name, text) in [
+            ("density.csv", super::density::csv(points)),
+            ("table.md", super::density::table(points)),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
         }
     }
     let reading = reading(sweep, points);
@@ -131,9 +141,9 @@ fn html(sweep: Sweep, reading: &str, stems: &[String], points: &[Point]) -> Stri
     for p in points {
         let rate = p
             .hcs_rate
-            .mean
+            .value
             .is_finite()
-            .then_some((p.hcs_rate.mean, p.hcs_rate.err));
+            .then_some((p.hcs_rate.value, p.hcs_rate.err));
         let outcomes: Vec<String> = p
             .runs
             .iter()
@@ -146,12 +156,12 @@ fn html(sweep: Sweep, reading: &str, stems: &[String], points: &[Point]) -> Stri
             p.variant.label,
             p.variant.scene.runs,
             p.wall,
-            f(p.get("zeta_star_measured"), 5),
-            f(p.get("a2_hcs"), 4),
+            f(p.get(q::ZETA), 5),
+            f(p.get(q::A2), 4),
             f(rate, 4),
             f(onset(p), 1),
-            f(p.get("tau_star"), 1),
-            f(p.get("s_n_corrected"), 3),
+            f(p.get(q::TAU_STAR), 1),
+            f(p.get(q::S_N_CORRECTED), 3),
             outcomes.join(", ")
         );
     }
@@ -164,6 +174,7 @@ pub fn reading(sweep: Sweep, points: &[Point]) -> String {
         Sweep::Hcs => read_hcs(points),
         Sweep::Unstable => read_unstable(points),
         Sweep::Stability => read_stability(points),
+        Sweep::Density => super::density::reading(points),
     }
 }
 
@@ -180,9 +191,9 @@ fn read_hcs(points: &[Point]) -> String {
         r.variant.label,
         r.variant.scene.runs,
         r.wall,
-        pm(r.get("zeta_star_measured"), 5),
-        pm(r.get("a2_hcs"), 4),
-        r.hcs_rate.mean,
+        pm(r.get(q::ZETA), 5),
+        pm(r.get(q::A2), 4),
+        r.hcs_rate.value,
         r.hcs_rate.err
     );
     // Which method first reaches 1 % in zeta and 0.0015 in a2.
@@ -191,8 +202,8 @@ fn read_hcs(points: &[Point]) -> String {
             .iter()
             .filter(|p| p.engine() == engine)
             .filter(|p| {
-                let z = error(p, Some(r), "zeta_star_measured", 0.0);
-                let a = error(p, Some(r), "a2_hcs", 0.0);
+                let z = error(p, Some(r), q::ZETA, 0.0);
+                let a = error(p, Some(r), q::A2, 0.0);
                 matches!((z, a), (Some(z), Some(a)) if z.0 < 0.01 * 0.0943 && a.0 < 0.0015)
             });
         match ok.min_by(|a, b| a.wall.total_cmp(&b.wall)) {
@@ -218,7 +229,7 @@ fn read_hcs(points: &[Point]) -> String {
     let dts: Vec<String> = points
         .iter()
         .filter(|p| p.variant.group == "DSMC dt")
-        .map(|p| format!("{:.4} at Δt = {}", p.hcs_rate.mean, p.variant.x))
+        .map(|p| format!("{:.4} at Δt = {}", p.hcs_rate.value, p.variant.x))
         .collect();
     if !dts.is_empty() {
         let _ = writeln!(
@@ -237,11 +248,11 @@ fn read_hcs(points: &[Point]) -> String {
             p.variant.y,
             p.variant.scene.particles,
             p.variant.scene.box_mfp,
-            p.hcs_rate.mean,
+            p.hcs_rate.value,
             p.hcs_rate.err,
             theory::g0_henderson(p.variant.y),
-            pm(p.get("zeta_star_measured"), 5),
-            pm(p.get("a2_hcs"), 4)
+            pm(p.get(q::ZETA), 5),
+            pm(p.get(q::A2), 4)
         );
     }
     s
@@ -257,12 +268,12 @@ fn read_unstable(points: &[Point]) -> String {
         r.variant.scene.runs,
         r.wall,
         pm(onset(r), 1),
-        pm(r.get("tau_star"), 1),
-        pm(r.get("s_n_corrected"), 3),
-        pm(r.get("tau_st"), 1)
+        pm(r.get(q::TAU_STAR), 1),
+        pm(r.get(q::S_N_CORRECTED), 3),
+        pm(r.get(q::TAU_ST), 1)
     );
     for p in &points[1..] {
-        let ts = error(p, Some(r), "onset", 0.0);
+        let ts = error(p, Some(r), q::ONSET, 0.0);
         let sig = ts.map_or(String::new(), |(d, e)| {
             format!(" (|Δτ_cl| = {d:.1}, {:.1} combined SE)", d / e.max(1e-9))
         });
@@ -272,8 +283,8 @@ fn read_unstable(points: &[Point]) -> String {
             p.variant.group,
             p.variant.label,
             pm(onset(p), 1),
-            pm(p.get("tau_star"), 1),
-            pm(p.get("s_n_corrected"), 3),
+            pm(p.get(q::TAU_STAR), 1),
+            pm(p.get(q::S_N_CORRECTED), 3),
             curve_error(p, r).map_or("—".into(), |c| format!("{c:.2}")),
             p.wall
         );
@@ -281,17 +292,18 @@ fn read_unstable(points: &[Point]) -> String {
     s
 }
 
-/// The guard warnings of a point's runs, the first of each kind ("time step", "cell
-/// size", "few particles": the text before the colon).
-fn first_of_each_kind(p: &Point) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
+/// The guard warnings of a point's runs, the first of each kind.
+fn first_of_each_kind(p: &Point) -> Vec<String> {
+    let mut out: Vec<&crate::engine::dsmc::Warning> = Vec::new();
     for w in p.runs.iter().flat_map(|r| r.warnings.iter()) {
-        let kind = w.split(':').next().unwrap_or(w);
-        if !out.iter().any(|o| o.split(':').next() == Some(kind)) {
+        if !out
+            .iter()
+            .any(|o| std::mem::discriminant(*o) == std::mem::discriminant(w))
+        {
             out.push(w);
         }
     }
-    out
+    out.iter().map(ToString::to_string).collect()
 }
 
 fn read_stability(points: &[Point]) -> String {
@@ -360,9 +372,9 @@ fn read_stability(points: &[Point]) -> String {
             pm(onset(p), 1),
             p.runs.len() - p.unclustered,
             p.runs.len(),
-            pm(p.get("tau_star"), 1),
-            pm(p.get("s_n_corrected"), 3),
-            pm(p.get("tau_st"), 1),
+            pm(p.get(q::TAU_STAR), 1),
+            pm(p.get(q::S_N_CORRECTED), 3),
+            pm(p.get(q::TAU_ST), 1),
             if w.is_empty() {
                 "no guard warning".to_string()
             } else {

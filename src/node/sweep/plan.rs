@@ -5,7 +5,8 @@
 //! reference. `unstable` (the paper's box, L = 80 λ_H): DSMC over cell size, Δt and
 //! particles, and MD over density (N = 800/n), against a converged DSMC reference.
 //! `stability`: MD over α and density with and without the TC model, and DSMC over Δt
-//! and cell size on the paper's box. `--quick` keeps a corner of each grid, with fewer
+//! and cell size on the paper's box. `density`: MD and DSMC side by side at six
+//! densities in the paper's box ([`DENSITIES`]). `--quick` keeps a corner of each grid, with fewer
 //! particles and runs, for the tests.
 
 use super::Variant;
@@ -22,6 +23,8 @@ pub enum Sweep {
     Unstable,
     /// Where the methods fail: MD collapse map, DSMC time step and cell size map.
     Stability,
+    /// The paper's question as a curve: MD minus DSMC against density, n -> 0.
+    Density,
 }
 
 impl Sweep {
@@ -31,6 +34,7 @@ impl Sweep {
             Sweep::Hcs => "hcs",
             Sweep::Unstable => "unstable",
             Sweep::Stability => "stability",
+            Sweep::Density => "density",
         }
     }
 }
@@ -98,7 +102,39 @@ pub fn variants(sweep: Sweep, b: &Bases, quick: bool) -> Vec<Variant> {
         Sweep::Hcs => hcs(b, quick),
         Sweep::Unstable => unstable(b, quick),
         Sweep::Stability => stability(b, quick),
+        Sweep::Density => density(b, quick),
     }
+}
+
+/// The densities of the density sweep (N = 800/n in the paper's box).
+pub const DENSITIES: [f64; 6] = [0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625];
+
+/// MD in the paper's box (L = 80 lambda_H, alpha = 0.9, TC 1e-5, tau to 200) at each
+/// density, each followed by DSMC of the same scene with as many simulated particles
+/// (the same noise per cell, the Boltzmann limit); 10 runs each (`--quick`: the two
+/// densest, 3 runs).
+fn density(b: &Bases, quick: bool) -> Vec<Variant> {
+    let (dens, runs): (&[f64], u32) = if quick {
+        (&DENSITIES[..2], 3)
+    } else {
+        (&DENSITIES, 10)
+    };
+    let mut v = Vec::new();
+    for &n in dens {
+        let mut s = b.paper_md.clone();
+        s.tau_max = 200.0;
+        let big_n = theory::particles_for(n, s.box_mfp);
+        let mut md = md_at(&s, n, big_n, runs);
+        md.full_every = 1000;
+        let mut d = named(&md, format!("{}-dsmc", md.name));
+        d.engine = EngineKind::Dsmc;
+        d.dsmc = b.unstable.dsmc;
+        d.dsmc.particles = big_n;
+        let label = format!("n = {n}, N = {big_n}");
+        v.push(variant("MD", label.clone(), n, big_n as f64, md));
+        v.push(variant("DSMC", label, n, big_n as f64, d));
+    }
+    v
 }
 
 fn hcs(b: &Bases, quick: bool) -> Vec<Variant> {

@@ -37,14 +37,8 @@ pub fn bootstrap(n: usize, f: impl Fn(&[usize]) -> Vec<Option<f64>>) -> Vec<Opti
     }
     values
         .iter()
-        .map(|v| (v.len() * 2 >= RESAMPLES).then(|| sd(v)))
+        .map(|v| super::sd(v).filter(|_| v.len() * 2 >= RESAMPLES))
         .collect()
-}
-
-fn sd(v: &[f64]) -> f64 {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
 }
 
 #[cfg(test)]

@@ -20,40 +20,25 @@
 //!   2 n sigma g0 sqrt(pi T) with Henderson's g0 for MD, g0 = 1 for DSMC);
 //!   `g_contact_hcs`: windows inside the plateau.
 
+mod schema;
+
+pub use schema::{Numbers, Summary, Windows};
+
 use super::run::RunAnalysis;
+use super::stats::Est;
 use crate::theory;
-use serde_json::{Value, json};
 
-/// Mean and standard error (None for fewer than two values: no error).
-fn mean_se(v: &[f64]) -> (Option<f64>, Option<f64>) {
-    if v.is_empty() {
-        return (None, None);
-    }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (Some(m), None);
-    }
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (Some(m), Some((var / n).sqrt()))
-}
-
-/// Least-squares slope of y against x (None for fewer than three points).
-pub fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
-    if x.len() < 3 {
-        return None;
-    }
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
-}
+pub use super::stats::slope;
 
 /// `summary.json` of the runs of one scene and engine.
-pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
+pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
     let Some(start) = runs.iter().find_map(|r| r.start.as_ref()) else {
-        return json!({ "scene": scene, "engine": engine, "complete": false, "missing": ["run_start"] });
+        return Summary {
+            scene: scene.into(),
+            engine: engine.into(),
+            missing: vec!["run_start".into()],
+            ..Summary::default()
+        };
     };
     let (n, l, alpha) = (
         f64::from(start.particles),
@@ -61,10 +46,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
         start.restitution,
     );
     // The scene's density: for DSMC the simulated particles per area differ from it.
-    let density = serde_json::from_str::<Value>(&start.meta_json)
-        .ok()
-        .and_then(|m| m["density"].as_f64())
-        .unwrap_or(n / (l * l));
+    let density = super::run::scene_density(start).unwrap_or(n / (l * l));
     let dtau = start.collision_window;
     let derived = super::derived::report::derive(runs, dtau, alpha);
     let tau_st = derived.times.st;
@@ -80,7 +62,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     let per_run = |f: &dyn Fn(&RunAnalysis) -> Option<f64>| -> Vec<f64> {
         runs.iter().filter_map(|r| f(r)).collect()
     };
-    let a2_hcs = mean_se(&per_run(&|r| {
+    let a2_hcs = Est::of(&per_run(&|r| {
         let v: Vec<f64> = r
             .rows
             .values()
@@ -89,7 +71,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     }));
-    let zeta = mean_se(&per_run(&|r| {
+    let zeta = Est::of(&per_run(&|r| {
         let (t, y): (Vec<f64>, Vec<f64>) = r
             .rows
             .values()
@@ -106,7 +88,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
     };
     let win_mean = |pick: &dyn Fn(f64) -> bool,
                     f: &dyn Fn(&super::run::Window, &RunAnalysis) -> f64| {
-        mean_se(&per_run(&|r| {
+        Est::of(&per_run(&|r| {
             let v: Vec<f64> = r
                 .windows()
                 .iter()
@@ -161,18 +143,33 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Value {
             })
         })
         .collect();
-    let mut v = json!({
-        "scene": scene, "engine": engine, "particles": start.particles, "runs": runs.len(),
-        "alpha": alpha, "density": density, "box_mfp": l * 2.0 * 2f64.sqrt() * density,
-        "a2_hcs": a2_hcs.0, "a2_hcs_err": a2_hcs.1,
-        "zeta_star_measured": zeta.0, "zeta_star_measured_err": zeta.1,
-        "phi_mean_elastic_over_pi": phi_el.0, "phi_mean_elastic_over_pi_err": phi_el.1,
-        "g_contact_elastic": if md { g_el.0 } else { None }, "g_contact_elastic_err": if md { g_el.1 } else { None },
-        "g_contact_hcs": if md { g_hcs.0 } else { None }, "g_contact_hcs_err": if md { g_hcs.1 } else { None },
-        "collision_rate_elastic_over_theory": rate.0, "collision_rate_elastic_over_theory_err": rate.1,
-        "windows": { "hcs_plateau": plateau_end.map(|e| json!([5.0, e.is_finite().then_some(e)])) },
-        "complete": missing.is_empty(), "missing": missing,
-    });
-    derived.write(&mut v);
-    v
+    let md_only = |e: Option<Est>| if md { e } else { None };
+    let mut numbers = Numbers {
+        a2_hcs,
+        zeta_star_measured: zeta,
+        phi_mean_elastic_over_pi: phi_el,
+        g_contact_elastic: md_only(g_el),
+        g_contact_hcs: md_only(g_hcs),
+        collision_rate_elastic_over_theory: rate,
+        ..Numbers::default()
+    };
+    let mut windows = Windows {
+        hcs_plateau: plateau_end.map(|e| [Some(5.0), e.is_finite().then_some(e)]),
+        ..Windows::default()
+    };
+    derived.fill(&mut numbers, &mut windows);
+    Summary {
+        scene: scene.into(),
+        engine: engine.into(),
+        particles: Some(start.particles),
+        runs: runs.len(),
+        alpha: Some(alpha),
+        density: Some(density),
+        box_mfp: Some(l * 2.0 * 2f64.sqrt() * density),
+        numbers,
+        tau_star_rise_se: derived.times.rise_se.filter(|r| r.is_finite()),
+        windows,
+        complete: missing.is_empty(),
+        missing,
+    }
 }
