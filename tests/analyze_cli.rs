@@ -39,7 +39,8 @@ fn the_stable_box_summary_matches_theory() {
             engine: Id::new("engine", "md").expect("id"),
             run: k,
         };
-        let start = gran_node::bus::publish::run_start(&scene, "md", k);
+        let start =
+            gran_node::bus::publish::run_start(&scene, gran_node::config::EngineKind::Md, k);
         let mut stream = RunStream::new(ToFile { rec: &mut rec, run }, &start, 1).expect("stream");
         let r = Md::new(scene.md_params(k)).expect("md").run(&mut stream);
         stream

@@ -51,7 +51,7 @@ pub fn md_run(path: &str, producer: u64, full_every: u32) -> Vec<Vec<u8>> {
     let scene = gran_node::config::load_scenes(crate::util::repo(path))
         .expect("scene")
         .remove(0);
-    let start = gran_node::bus::publish::run_start(&scene, "md", 0);
+    let start = gran_node::bus::publish::run_start(&scene, gran_node::config::EngineKind::Md, 0);
     let mut msgs = Messages(vec![]);
     let mut stream = RunStream::new(&mut msgs, &start, producer)
         .expect("stream")

@@ -318,7 +318,8 @@ fn unstable_with_cells(cell: f64) -> (Option<f64>, Vec<f64>) {
         .remove(0);
     let mut an = gran_node::analysis::Analyzer::default();
     for k in 0..3 {
-        let start = gran_node::bus::publish::run_start(&scene, "dsmc", k);
+        let start =
+            gran_node::bus::publish::run_start(&scene, gran_node::config::EngineKind::Dsmc, k);
         let mut msgs = Msgs(vec![]);
         let mut stream = gran_node::protocol::stream::RunStream::new(&mut msgs, &start, 1)
             .expect("stream")

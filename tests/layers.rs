@@ -132,3 +132,91 @@ fn no_module_names_a_module_above_it() {
         violations.join("\n")
     );
 }
+
+/// (first line, length) of every `fn` in `text` whose body closes at its own indent.
+fn function_lengths(text: &str) -> Vec<(usize, usize, String)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = vec![];
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let indent = &l[..l.len() - t.len()];
+        let is_fn = [
+            "fn ",
+            "pub fn ",
+            "pub(super) fn ",
+            "pub(crate) fn ",
+            "const fn ",
+        ]
+        .iter()
+        .any(|p| t.starts_with(p));
+        if !is_fn || t.ends_with(';') {
+            continue;
+        }
+        let close = format!("{indent}}}");
+        if let Some(j) = (i + 1..lines.len()).find(|&j| lines[j] == close) {
+            out.push((i + 1, j - i + 1, t.chars().take(60).collect()));
+        }
+    }
+    out
+}
+
+#[test]
+fn functions_in_figures_and_the_sweeps_are_under_80_lines() {
+    let long = "fn f() {\n".to_string() + &"    x();\n".repeat(80) + "}\n";
+    assert_eq!(function_lengths(&long)[0].1, 82, "the counter itself");
+    let mut files = vec![];
+    rust_files(&repo("src/figures"), &mut files);
+    rust_files(&repo("src/node/sweep"), &mut files);
+    let mut over = vec![];
+    for f in &files {
+        let text = std::fs::read_to_string(f).expect("read");
+        for (line, n, head) in function_lengths(&text) {
+            if n >= 80 {
+                over.push(format!("{}:{line}: {n} lines: {head}", f.display()));
+            }
+        }
+    }
+    assert!(files.len() >= 7, "read {} files", files.len());
+    assert!(
+        over.is_empty(),
+        "functions of 80 lines or more:\n{}",
+        over.join("\n")
+    );
+}
+
+#[test]
+fn only_the_summary_module_reads_summary_keys_by_name() {
+    // The keys, from the one place that spells them (the `numbers!` table).
+    let schema = std::fs::read_to_string(repo("src/analysis/summary/schema.rs")).expect("schema");
+    let keys: Vec<&str> = schema
+        .lines()
+        .filter_map(|l| l.trim().strip_suffix("_err;"))
+        .filter_map(|l| l.split_once(", ").map(|p| p.0))
+        .collect();
+    assert!(keys.len() >= 19 && keys.contains(&"tau_star"), "{keys:?}");
+    let mut files = vec![];
+    rust_files(&repo("src"), &mut files);
+    let mut found = vec![];
+    for f in files
+        .iter()
+        .filter(|f| !f.starts_with(repo("src/analysis/summary")) && !f.ends_with("tests.rs"))
+    {
+        let text = std::fs::read_to_string(f).expect("read");
+        for k in &keys {
+            for pat in [
+                format!("[\"{k}\"]"),
+                format!("\"{k}\")"),
+                format!("\"{k}_err\""),
+            ] {
+                if text.contains(&pat) {
+                    found.push(format!("{}: {pat}", f.display()));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "summary keys read by name:\n{}",
+        found.join("\n")
+    );
+}

@@ -14,18 +14,11 @@ use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::CellStats;
 use super::fields::{SnapshotStats, snapshot_stats};
 use crate::protocol::ledger::{Bounds, Tally};
+use crate::protocol::meta::SceneMeta;
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Header, RunStart, blob};
 use glam::DVec2;
 use std::collections::BTreeMap;
-
-/// The density the run start's scene names (`meta_json`), if it names one.
-pub fn scene_density(start: &RunStart) -> Option<f64> {
-    serde_json::from_str::<serde_json::Value>(&start.meta_json)
-        .ok()
-        .and_then(|m| m["density"].as_f64())
-        .filter(|d| d.is_finite() && *d > 0.0)
-}
 
 /// Most snapshots whose parts are joined at once (an engine sends the parts of one
 /// snapshot together); an older unfinished one is dropped and shows as lacking.
@@ -62,6 +55,8 @@ pub struct Window {
 pub struct RunAnalysis {
     /// The run's metadata, once received.
     pub start: Option<RunStart>,
+    /// Its scene metadata, read once from the run start.
+    pub meta: SceneMeta,
     /// Per snapshot, in tau order.
     pub rows: BTreeMap<i64, Row>,
     /// Real time of each snapshot index (for window durations).
@@ -99,9 +94,10 @@ impl RunAnalysis {
             return vec![];
         };
         let every = start.snapshot_every;
-        let warm = serde_json::from_str::<serde_json::Value>(&start.meta_json)
-            .ok()
-            .and_then(|m| m["warmup_tau"].as_f64())
+        let warm = self
+            .meta
+            .warmup_tau
+            .filter(|w| w.is_finite())
             .unwrap_or(0.0);
         let first = -(warm / every).round() as i64;
         // Gaps between the rows that arrived: as many steps as rows, never a walk over
@@ -134,6 +130,7 @@ impl RunAnalysis {
         match b {
             Body::RunStart(s) => {
                 self.start = Some(s.clone());
+                self.meta = SceneMeta::parse(&s.meta_json);
                 let bounds = Bounds::of(s);
                 for (h, snap) in std::mem::take(&mut self.pending) {
                     // Checked now that the start it must agree with is known.
@@ -216,7 +213,7 @@ impl RunAnalysis {
         let (n, l) = (f64::from(start.particles), start.box_side);
         // The scene's density: a DSMC run's simulated particles per area differ from it
         // (each stands for several real disks), and g(sigma+) is relative to the real gas.
-        let density = scene_density(start).unwrap_or(n / (l * l));
+        let density = self.meta.density().unwrap_or(n / (l * l));
         let k = self.per_window();
         self.sums
             .iter()

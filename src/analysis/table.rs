@@ -9,6 +9,7 @@
 
 use super::run::{RunAnalysis, Window};
 use crate::protocol::RunStart;
+use crate::protocol::meta::SceneMeta;
 
 pub use super::stats::Est;
 
@@ -66,6 +67,8 @@ pub struct Table {
     pub engine: String,
     /// The first run's metadata (None if no run start arrived).
     pub start: Option<RunStart>,
+    /// Its scene metadata.
+    pub meta: SceneMeta,
     /// Per snapshot time.
     pub snapshots: Vec<SnapshotRow>,
     /// Per window.
@@ -79,6 +82,11 @@ pub fn table(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Table {
         scene: scene.into(),
         engine: engine.into(),
         start: runs.iter().find_map(|r| r.start.clone()),
+        meta: runs
+            .iter()
+            .find(|r| r.start.is_some())
+            .map(|r| r.meta.clone())
+            .unwrap_or_default(),
         snapshots: snapshots(runs),
         windows: windows(runs),
     }

@@ -47,7 +47,7 @@ impl EngineWatch {
     pub fn new(session: &zenoh::Session) -> anyhow::Result<Self> {
         let ended: Ended = Arc::default();
         let mut subs = Vec::new();
-        for engine in ["md", "dsmc"] {
+        for engine in crate::config::EngineKind::ALL.map(|e| e.as_str()) {
             let key =
                 crate::protocol::keys::alive_of(&crate::protocol::keys::Id::new("engine", engine)?);
             let e = ended.clone();

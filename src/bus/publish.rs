@@ -5,7 +5,7 @@
 
 use super::queue::ByteQueue;
 use crate::bus::transport;
-use crate::config::Scene;
+use crate::config::{EngineKind, Scene};
 use crate::engine::Control;
 use crate::protocol::keys::{self, Id, RunKey};
 use crate::protocol::stream::{RunStream, Sink};
@@ -168,24 +168,35 @@ fn publisher(
 }
 
 /// The metadata of run `k` of `scene` as the first message carries it.
-pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
-    let meta = serde_json::json!({
-        "scene": scene.name, "engine": engine, "density": scene.density,
-        "box_side": scene.box_side, "box_mfp": scene.box_mfp, "particles": scene.particles,
-        "restitution": scene.restitution, "warmup_tau": scene.warmup_tau,
-        "tau_max": scene.tau_max, "snapshot_every": scene.snapshot_every,
-        "collision_window": scene.collision_window, "runs": scene.runs, "seed": scene.seed,
-        "run": k, "run_seed": scene.run_seed(k), "md": format!("{:?}", scene.md),
-        "dsmc": format!("{:?}", scene.dsmc), "record_probability": scene.record_probability,
-        "full_snapshot_every": scene.snapshot_every * f64::from(scene.full_every),
-    });
+pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
+    let meta = crate::protocol::meta::SceneMeta {
+        box_mfp: Some(scene.box_mfp),
+        box_side: Some(scene.box_side),
+        collision_window: Some(scene.collision_window),
+        density: Some(scene.density),
+        dsmc: Some(format!("{:?}", scene.dsmc)),
+        engine: Some(engine.as_str().into()),
+        full_snapshot_every: Some(scene.snapshot_every * f64::from(scene.full_every)),
+        md: Some(format!("{:?}", scene.md)),
+        particles: Some(scene.particles as u64),
+        record_probability: Some(scene.record_probability),
+        restitution: Some(scene.restitution),
+        run: Some(k),
+        run_seed: Some(scene.run_seed(k)),
+        runs: Some(scene.runs),
+        scene: Some(scene.name.clone()),
+        seed: Some(scene.seed),
+        snapshot_every: Some(scene.snapshot_every),
+        tau_max: Some(scene.tau_max),
+        warmup_tau: Some(scene.warmup_tau),
+    };
     RunStart {
         scene: scene.name.clone(),
-        engine: engine.into(),
+        engine: engine.as_str().into(),
         run: k,
         seed: scene.run_seed(k),
         // DSMC publishes its simulated particles.
-        particles: if engine == "dsmc" {
+        particles: if engine == EngineKind::Dsmc {
             scene.dsmc.particles as u32
         } else {
             scene.particles as u32
@@ -196,7 +207,7 @@ pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
         collision_window: scene.collision_window,
         record_probability: scene.record_probability,
         software: env!("CARGO_PKG_VERSION").into(),
-        meta_json: meta.to_string(),
+        meta_json: meta.to_json(),
     }
 }
 
@@ -204,14 +215,14 @@ pub fn run_start(scene: &Scene, engine: &str, k: u32) -> RunStart {
 pub fn stream(
     session: &zenoh::Session,
     scene: &Scene,
-    engine: &str,
+    engine: EngineKind,
     k: u32,
     watch: Option<super::Watch>,
     queue_bytes: usize,
 ) -> anyhow::Result<RunStream<BusSink>> {
     let run = RunKey {
         scene: Id::new("scene", &scene.name)?,
-        engine: Id::new("engine", engine)?,
+        engine: Id::new("engine", engine.as_str())?,
         run: k,
     };
     let start = run_start(scene, engine, k);
@@ -241,7 +252,7 @@ pub fn stream(
         .wait()
         .map_err(|e| anyhow::anyhow!("declaring {meta_key}: {e}"))?;
     let token_key = keys::alive(
-        &Id::new("role", engine)?,
+        &Id::new("role", engine.as_str())?,
         &Id::new("id", &format!("{}-{k}-{}", scene.name, std::process::id()))?,
     );
     let token = session

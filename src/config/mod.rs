@@ -61,6 +61,14 @@ pub enum EngineKind {
 }
 
 impl EngineKind {
+    /// Both engines.
+    pub const ALL: [EngineKind; 2] = [EngineKind::Md, EngineKind::Dsmc];
+
+    /// The engine a name off the wire or out of a file names, if any.
+    pub fn named(name: &str) -> Option<Self> {
+        name.parse().ok()
+    }
+
     /// The name used in scene files and on the command line: `"md"` or `"dsmc"`.
     pub fn as_str(self) -> &'static str {
         match self {

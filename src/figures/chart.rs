@@ -15,6 +15,8 @@ use std::path::Path;
 pub enum Mark {
     /// A solid line.
     Line,
+    /// A solid line in a band of +-1 standard error (run averages).
+    Band,
     /// A dashed line (theory and reference values).
     Dashed,
     /// Dots joined by a thin dotted line.
@@ -154,6 +156,10 @@ fn bounds(c: &Chart) -> Option<(f64, f64, f64, f64)> {
         .any(|s| matches!(s.mark, Mark::Points | Mark::Crosses));
     if c.log_x {
         (x0, x1) = (x0 / 1.3, x1 * 1.3);
+        if x1 / x0 < 10.0 {
+            let mid = (x0 * x1).sqrt();
+            (x0, x1) = (mid / 3.2, mid * 3.2);
+        }
     } else if x1 <= x0 {
         (x0, x1) = (x0 - 1.0, x1 + 1.0);
     } else if markers {
@@ -227,53 +233,11 @@ where
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for s in &c.series {
-        let color = palette(s.color);
         let pts: Vec<(f64, f64, f64)> = s.points.iter().copied().filter(|p| keep(c, p)).collect();
-        let xy = pts.iter().map(|p| (p.0, p.1));
-        let legend = match s.mark {
-            Mark::Line => chart.draw_series(LineSeries::new(xy, color.stroke_width(2)))?,
-            Mark::Dashed => {
-                chart.draw_series(DashedLineSeries::new(xy, 8, 5, color.stroke_width(2)))?
-            }
-            Mark::Dots => {
-                chart.draw_series(LineSeries::new(xy, color.mix(0.35)))?;
-                chart.draw_series(
-                    pts.iter()
-                        .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
-                )?
-            }
-            Mark::ErrorDots => chart.draw_series(pts.iter().map(|p| {
-                // On a log axis a bar reaching zero is cut at a tenth of the value.
-                let lo = if log_y {
-                    (p.1 - p.2).max(p.1 / 10.0)
-                } else {
-                    p.1 - p.2
-                };
-                ErrorBar::new_vertical(p.0, lo, p.1, p.1 + p.2, color.filled(), 6)
-            }))?,
-            Mark::Points => chart.draw_series(
-                pts.iter()
-                    .map(|p| Circle::new((p.0, p.1), 5, color.filled())),
-            )?,
-            Mark::Crosses => chart.draw_series(
-                pts.iter()
-                    .map(|p| Cross::new((p.0, p.1), 6, color.stroke_width(2))),
-            )?,
-        };
-        if s.label.is_empty() {
-            continue;
+        let drawn = draw_series(&mut chart, s, &pts, log_y)?;
+        if !s.label.is_empty() {
+            label(drawn, s);
         }
-        let mark = s.mark;
-        legend.label(s.label.clone()).legend(
-            move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
-                match mark {
-                    Mark::Points => Circle::new((x + 11, y), 5, color.filled()).into_dyn(),
-                    Mark::Crosses => Cross::new((x + 11, y), 6, color.stroke_width(2)).into_dyn(),
-                    _ => PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2))
-                        .into_dyn(),
-                }
-            },
-        );
     }
     chart
         .configure_series_labels()
@@ -289,9 +253,85 @@ where
     Ok(())
 }
 
-/// A log-axis label: plain for 0.01 to 1e4, else scientific.
+type Ctx<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
+type Anno<'a, DB> = plotters::chart::SeriesAnno<'a, DB>;
+
+/// The lower end of an error bar or band: on a log axis cut at a tenth of the value.
+fn low(p: &(f64, f64, f64), log_y: bool) -> f64 {
+    if log_y {
+        (p.1 - p.2).max(p.1 / 10.0)
+    } else {
+        p.1 - p.2
+    }
+}
+
+/// Draws one series as its mark says.
+fn draw_series<'a, 'b, DB, X, Y>(
+    chart: &'b mut Ctx<'a, DB, X, Y>,
+    s: &Series,
+    pts: &[(f64, f64, f64)],
+    log_y: bool,
+) -> Result<&'b mut Anno<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+{
+    let color = palette(s.color);
+    let xy = pts.iter().map(|p| (p.0, p.1));
+    Ok(match s.mark {
+        Mark::Line => chart.draw_series(LineSeries::new(xy, color.stroke_width(2)))?,
+        Mark::Band => {
+            let mut ring: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1 + p.2)).collect();
+            ring.extend(pts.iter().rev().map(|p| (p.0, low(p, log_y))));
+            chart.draw_series(std::iter::once(Polygon::new(ring, color.mix(0.2).filled())))?;
+            chart.draw_series(LineSeries::new(xy, color.stroke_width(2)))?
+        }
+        Mark::Dashed => {
+            chart.draw_series(DashedLineSeries::new(xy, 8, 5, color.stroke_width(2)))?
+        }
+        Mark::Dots => {
+            chart.draw_series(LineSeries::new(xy, color.mix(0.35)))?;
+            chart.draw_series(
+                pts.iter()
+                    .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
+            )?
+        }
+        Mark::ErrorDots => chart.draw_series(pts.iter().map(|p| {
+            ErrorBar::new_vertical(p.0, low(p, log_y), p.1, p.1 + p.2, color.filled(), 6)
+        }))?,
+        Mark::Points => chart.draw_series(
+            pts.iter()
+                .map(|p| Circle::new((p.0, p.1), 5, color.filled())),
+        )?,
+        Mark::Crosses => chart.draw_series(
+            pts.iter()
+                .map(|p| Cross::new((p.0, p.1), 6, color.stroke_width(2))),
+        )?,
+    })
+}
+
+/// The legend entry of a drawn series.
+fn label<'a, DB: DrawingBackend + 'a>(drawn: &mut Anno<'a, DB>, s: &Series) {
+    let (color, mark) = (palette(s.color), s.mark);
+    drawn
+        .label(s.label.clone())
+        .legend(move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+            match mark {
+                Mark::Points => Circle::new((x + 11, y), 5, color.filled()).into_dyn(),
+                Mark::Crosses => Cross::new((x + 11, y), 6, color.stroke_width(2)).into_dyn(),
+                _ => PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(2)).into_dyn(),
+            }
+        });
+}
+
+/// A log-axis label, on decades only (the axes span at least one): plain for 0.01 to
+/// 1e4, else scientific; the ticks between decades are left unlabelled.
 fn log_tick(v: f64) -> String {
-    if (0.01..1e4).contains(&v.abs()) {
+    let decade = v.abs().log10();
+    if (decade - decade.round()).abs() > 1e-6 {
+        String::new()
+    } else if (0.01..1e4).contains(&v.abs()) {
         tick(v)
     } else {
         format!("{v:.0e}")

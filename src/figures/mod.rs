@@ -1,6 +1,8 @@
 //! The paper's nine figures, from run-averaged tables.
 //!
-//! Owns: which curves each figure shows and the reference lines drawn with them
+//! Owns: the table of figure specifications ([`SPECS`]: stem, title, axes, legend corner,
+//! builder), which curves each figure shows (run averages with +-1 SE bands) and the
+//! reference lines drawn with them
 //! (Haff's law with the paper's zeta*, the Sonine a2, g_HCS per MD density, the elastic
 //! <phi> and P(phi)). Several scenes and engines on one figure share its axes, as the
 //! paper overlays MD and DSMC. Rendering is [`chart`]'s.
@@ -19,22 +21,20 @@
 
 pub mod chart;
 
-/// The file stems of the figures, in the paper's order.
-pub const STEMS: [&str; 10] = [
-    "fig1_energy",
-    "fig2a_a2_early",
-    "fig2b_a2",
-    "fig3_delta",
-    "fig4_n_max",
-    "fig5_delta_u",
-    "fig6_g_contact",
-    "fig7_gamma",
-    "fig8_p_phi",
-    "fig9_phi_mean",
-];
+/// The file stems of the figures, in the paper's order (those of [`SPECS`]).
+pub const STEMS: [&str; 10] = {
+    let mut out = [""; 10];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = SPECS[i].stem;
+        i += 1;
+    }
+    out
+};
 
 use crate::analysis::summary::Summary;
 use crate::analysis::table::{Est, SnapshotRow, Table, WindowRow};
+use crate::config::EngineKind;
 use crate::theory;
 use anyhow::Context;
 use chart::{Chart, Corner, Mark, Series};
@@ -51,143 +51,237 @@ pub fn draw(dir: &Path, groups: &[(&Table, &Summary)]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What a figure's builder sees: every group's table and summary, and the run's
+/// restitution and last tau (for the theory lines).
+pub struct Ctx<'a> {
+    tables: &'a [&'a Table],
+    summaries: &'a [&'a Summary],
+    alpha: f64,
+    tau_end: f64,
+}
+
+/// One figure: its file stem, text, axes, where the legend goes (the corner its curves
+/// leave free) and the function building its curves.
+pub struct Spec {
+    /// File stem.
+    pub stem: &'static str,
+    /// Title.
+    pub title: &'static str,
+    /// X axis label.
+    pub x: &'static str,
+    /// Y axis label.
+    pub y: &'static str,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// X range, if not the data's.
+    pub x_range: Option<(f64, f64)>,
+    /// Legend corner.
+    pub legend: Corner,
+    /// The curves.
+    pub build: fn(&Ctx<'_>) -> Vec<Series>,
+}
+
+const TAU: &str = "τ (binary collisions / N)";
+
+/// A figure of the paper's kind: tau on x, no x range.
+const fn spec(
+    stem: &'static str,
+    title: &'static str,
+    y: &'static str,
+    log_y: bool,
+    legend: Corner,
+    build: fn(&Ctx<'_>) -> Vec<Series>,
+) -> Spec {
+    Spec {
+        stem,
+        title,
+        x: TAU,
+        y,
+        log_y,
+        x_range: None,
+        legend,
+        build,
+    }
+}
+
+/// The paper's figures, in its order.
+pub const SPECS: [Spec; 10] = [
+    spec(
+        "fig1_energy",
+        "Kinetic energy per particle",
+        "T / T(0)",
+        true,
+        Corner::UpperRight,
+        energy,
+    ),
+    Spec {
+        x_range: Some((0.0, 30.0)),
+        ..spec(
+            "fig2a_a2_early",
+            "a2, early evolution",
+            "a2",
+            false,
+            Corner::LowerLeft,
+            a2,
+        )
+    },
+    spec(
+        "fig2b_a2",
+        "a2, whole run",
+        "a2",
+        false,
+        Corner::LowerLeft,
+        a2,
+    ),
+    spec(
+        "fig3_delta",
+        "Density fluctuations",
+        "delta / delta_el",
+        false,
+        Corner::UpperLeft,
+        |c| snap(c, |r| r.delta_over_el, Mark::Band),
+    ),
+    spec(
+        "fig4_n_max",
+        "Maximum cell density",
+        "n_M / n_H",
+        false,
+        Corner::UpperLeft,
+        |c| snap(c, |r| r.n_max, Mark::Dots),
+    ),
+    spec(
+        "fig5_delta_u",
+        "Velocity-field fluctuations",
+        "delta_u / delta_u^el",
+        true,
+        Corner::UpperLeft,
+        |c| snap(c, |r| r.delta_u_over_el, Mark::Band),
+    ),
+    spec(
+        "fig6_g_contact",
+        "Pair correlation at contact",
+        "g(sigma+)",
+        false,
+        Corner::UpperLeft,
+        g_contact,
+    ),
+    spec(
+        "fig7_gamma",
+        "Velocity correlation at collision",
+        "Gamma",
+        false,
+        Corner::UpperLeft,
+        |c| windows(c.tables, |w| w.gamma),
+    ),
+    Spec {
+        x: "phi / pi",
+        ..spec(
+            "fig8_p_phi",
+            "P(phi) of the lowest-density MD",
+            "P(phi) per radian",
+            false,
+            Corner::UpperLeft,
+            p_phi,
+        )
+    },
+    spec(
+        "fig9_phi_mean",
+        "Mean angle between colliding velocities",
+        "<phi> / pi",
+        false,
+        Corner::LowerLeft,
+        phi_mean,
+    ),
+];
+
 /// The charts, by file stem.
 pub fn charts(t: &[&Table], summaries: &[&Summary]) -> Vec<(&'static str, Chart)> {
-    let alpha = t
-        .iter()
-        .find_map(|x| x.start.as_ref())
-        .map_or(0.9, |s| s.restitution);
-    let tau_end = t
-        .iter()
-        .filter_map(|x| x.snapshots.last())
-        .map(|r| r.tau)
-        .fold(0.0, f64::max);
-    let snap = |f: fn(&SnapshotRow) -> Est, mark: Mark| -> Vec<Series> {
-        t.iter()
-            .enumerate()
-            .map(|(k, x)| Series {
-                label: label(x),
-                points: x
-                    .snapshots
-                    .iter()
-                    .filter(|r| r.tau >= 0.0)
-                    .map(|r| (r.tau, f(r).value, f(r).err_or_zero()))
-                    .collect(),
-                mark,
-                color: k,
-            })
-            .collect()
+    let ctx = Ctx {
+        tables: t,
+        summaries,
+        alpha: t
+            .iter()
+            .find_map(|x| x.start.as_ref())
+            .map_or(0.9, |s| s.restitution),
+        tau_end: t
+            .iter()
+            .filter_map(|x| x.snapshots.last())
+            .map(|r| r.tau)
+            .fold(0.0, f64::max),
     };
-    let haff = Series {
-        label: format!("Haff, zeta* = {:.4}", theory::zeta0(alpha)),
+    SPECS
+        .iter()
+        .map(|sp| {
+            let chart = Chart {
+                title: sp.title.into(),
+                x: sp.x.into(),
+                y: sp.y.into(),
+                log_y: sp.log_y,
+                log_x: false,
+                x_range: sp.x_range,
+                series: (sp.build)(&ctx),
+                legend: sp.legend,
+            };
+            (sp.stem, chart)
+        })
+        .collect()
+}
+
+/// One curve per table of a per-snapshot value (tau >= 0), with its error.
+fn snap(c: &Ctx<'_>, f: fn(&SnapshotRow) -> Est, mark: Mark) -> Vec<Series> {
+    c.tables
+        .iter()
+        .enumerate()
+        .map(|(k, x)| Series {
+            label: label(x),
+            points: x
+                .snapshots
+                .iter()
+                .filter(|r| r.tau >= 0.0)
+                .map(|r| (r.tau, f(r).value, f(r).err_or_zero()))
+                .collect(),
+            mark,
+            color: k,
+        })
+        .collect()
+}
+
+/// Fig. 1: T with its band, and Haff's law with the paper's zeta*.
+fn energy(c: &Ctx<'_>) -> Vec<Series> {
+    let z = theory::zeta0(c.alpha);
+    let mut s = snap(c, |r| r.temperature, Mark::Band);
+    s.push(Series {
+        label: format!("Haff, zeta* = {z:.4}"),
         points: (0..=100)
             .map(|i| {
-                let tau = tau_end * f64::from(i) / 100.0;
-                (
-                    tau,
-                    theory::haff_temperature(tau, theory::zeta0(alpha)),
-                    0.0,
-                )
+                let tau = c.tau_end * f64::from(i) / 100.0;
+                (tau, theory::haff_temperature(tau, z), 0.0)
             })
             .collect(),
         mark: Mark::Dashed,
         color: 5,
-    };
-    let a2_line = flat(
-        &format!("Sonine a2 (van Noije-Ernst) = {:.4}", theory::a2_vne(alpha)),
-        theory::a2_vne(alpha),
-        (0.0, tau_end),
-    );
-    let mut energy = snap(|r| r.temperature, Mark::Line);
-    energy.push(haff);
-    let mut a2 = snap(|r| r.a2, Mark::Line);
-    a2.push(a2_line);
-    let tau = "τ (binary collisions / N)";
-    vec![
-        (
-            "fig1_energy",
-            chart("Kinetic energy per particle", tau, "T / T(0)", true, energy),
-        ),
-        (
-            "fig2a_a2_early",
-            Chart {
-                x_range: Some((0.0, 30.0)),
-                ..chart("a2, early evolution", tau, "a2", false, a2.clone())
-            },
-        ),
-        ("fig2b_a2", chart("a2, whole run", tau, "a2", false, a2)),
-        (
-            "fig3_delta",
-            chart(
-                "Density fluctuations",
-                tau,
-                "delta / delta_el",
-                false,
-                snap(|r| r.delta_over_el, Mark::Line),
-            ),
-        ),
-        (
-            "fig4_n_max",
-            chart(
-                "Maximum cell density",
-                tau,
-                "n_M / n_H",
-                false,
-                snap(|r| r.n_max, Mark::Dots),
-            ),
-        ),
-        (
-            "fig5_delta_u",
-            chart(
-                "Velocity-field fluctuations",
-                tau,
-                "delta_u / delta_u^el",
-                true,
-                snap(|r| r.delta_u_over_el, Mark::Line),
-            ),
-        ),
-        ("fig6_g_contact", g_contact(t)),
-        (
-            "fig7_gamma",
-            chart(
-                "Velocity correlation at collision",
-                tau,
-                "Gamma",
-                false,
-                windows(t, |w| w.gamma),
-            ),
-        ),
-        ("fig8_p_phi", p_phi(t, summaries)),
-        ("fig9_phi_mean", phi_mean(t)),
-    ]
+    });
+    s
 }
 
-fn chart(title: &str, x: &str, y: &str, log_y: bool, series: Vec<Series>) -> Chart {
-    // Curves that fall leave the upper left free... except a cooling curve on a log axis.
-    let legend = if log_y && title.starts_with("Kinetic") {
-        Corner::UpperRight
-    } else if title.starts_with("a2") || title.starts_with("Mean angle") {
-        Corner::LowerLeft
-    } else {
-        Corner::UpperLeft
-    };
-    Chart {
-        legend,
-        title: title.into(),
-        x: x.into(),
-        y: y.into(),
-        log_y,
-        log_x: false,
-        x_range: None,
-        series,
-    }
+/// Fig. 2: a2 with its band, and the first-Sonine value.
+fn a2(c: &Ctx<'_>) -> Vec<Series> {
+    let mut s = snap(c, |r| r.a2, Mark::Band);
+    let v = theory::a2_vne(c.alpha);
+    s.push(flat(
+        &format!("Sonine a2 (van Noije-Ernst) = {v:.4}"),
+        v,
+        (0.0, c.tau_end),
+    ));
+    s
 }
 
 /// The scene's density (from the run's metadata: DSMC's simulated particles per area
 /// differ from it), else N / L^2.
 fn density(t: &Table) -> Option<f64> {
     let s = t.start.as_ref()?;
-    crate::analysis::run::scene_density(s)
+    t.meta
+        .density()
         .or(Some(f64::from(s.particles) / (s.box_side * s.box_side)))
 }
 
@@ -249,8 +343,13 @@ fn windows(t: &[&Table], f: fn(&WindowRow) -> Est) -> Vec<Series> {
 }
 
 /// Fig. 6: g(sigma+) of the MD tables, with g_HCS at each MD density.
-fn g_contact(t: &[&Table]) -> Chart {
-    let md: Vec<&Table> = t.iter().copied().filter(|x| x.engine == "md").collect();
+fn g_contact(c: &Ctx<'_>) -> Vec<Series> {
+    let t = c.tables;
+    let md: Vec<&Table> = t
+        .iter()
+        .copied()
+        .filter(|x| EngineKind::named(&x.engine) == Some(EngineKind::Md))
+        .collect();
     let mut s = windows(&md, |w| w.g_contact);
     let end = md
         .iter()
@@ -266,11 +365,12 @@ fn g_contact(t: &[&Table]) -> Chart {
             ));
         }
     }
-    chart("Pair correlation at contact", "tau", "g(sigma+)", false, s)
+    s
 }
 
 /// Fig. 9: <phi>/pi per window, with the elastic value.
-fn phi_mean(t: &[&Table]) -> Chart {
+fn phi_mean(c: &Ctx<'_>) -> Vec<Series> {
+    let t = c.tables;
     let mut s = windows(t, |w| w.phi_mean_over_pi);
     let end = t
         .iter()
@@ -278,21 +378,16 @@ fn phi_mean(t: &[&Table]) -> Chart {
         .fold(0.0, f64::max);
     let el = theory::phi_mean_elastic_over_pi();
     s.push(flat(&format!("elastic, {el:.4}"), el, (0.0, end)));
-    chart(
-        "Mean angle between colliding velocities",
-        "tau",
-        "<phi> / pi",
-        false,
-        s,
-    )
+    s
 }
 
 /// Fig. 8: P(phi) of the lowest-density MD table (or the first table) at the last
 /// elastic window and at the windows holding tau_st, tau*, the middle and the end of
 /// the rest of the run, with the elastic theory.
-fn p_phi(t: &[&Table], summaries: &[&Summary]) -> Chart {
+fn p_phi(c: &Ctx<'_>) -> Vec<Series> {
+    let (t, summaries) = (c.tables, c.summaries);
     let pick = (0..t.len())
-        .filter(|&k| t[k].engine == "md")
+        .filter(|&k| EngineKind::named(&t[k].engine) == Some(EngineKind::Md))
         .min_by(|&a, &b| {
             let d = |k: usize| density(t[k]).unwrap_or(1.0);
             d(a).total_cmp(&d(b))
@@ -345,6 +440,5 @@ fn p_phi(t: &[&Table], summaries: &[&Summary]) -> Chart {
             color: 5,
         });
     }
-    let title = pick.map_or("P(phi)".into(), |k| format!("P(phi), {}", label(t[k])));
-    chart(&title, "phi / pi", "P(phi) per radian", false, s)
+    s
 }

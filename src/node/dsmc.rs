@@ -97,7 +97,7 @@ fn run_one(
     let report = match bus {
         None => dsmc.run(&mut c),
         Some((s, watch, queue)) => {
-            let mut stream = publish::stream(s, scene, "dsmc", k, watch, queue)?;
+            let mut stream = publish::stream(s, scene, EngineKind::Dsmc, k, watch, queue)?;
             let report = dsmc.run(&mut Both(&mut c, &mut stream));
             let code = u8::from(report.outcome == Outcome::Stopped);
             let sink = stream.finish(code, report.collisions, 0.0, &joined(&report.warnings))?;
@@ -113,7 +113,7 @@ fn run_one(
         eprintln!("gran-node: warning: {} run {k}: {w}", scene.name);
     }
     if let Some(dir) = out {
-        let dir = dir.join(&scene.name).join("dsmc");
+        let dir = dir.join(&scene.name).join(EngineKind::Dsmc.as_str());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         super::md::write_rows(&dir, k, &c.rows)?;
         let json = RunJson {

@@ -144,7 +144,7 @@ fn run_one(
     let report = match bus {
         None => md.run(&mut c),
         Some((s, watch, queue)) => {
-            let mut stream = publish::stream(s, scene, "md", k, watch, queue)?;
+            let mut stream = publish::stream(s, scene, EngineKind::Md, k, watch, queue)?;
             let report = md.run(&mut Both(&mut c, &mut stream));
             let (code, diag) = outcome_code(&report.outcome);
             let sink =
@@ -234,7 +234,7 @@ fn write_outputs(
     rows: &[Row],
     wall: f64,
 ) -> anyhow::Result<()> {
-    let dir = dir.join(&scene.name).join("md");
+    let dir = dir.join(&scene.name).join(EngineKind::Md.as_str());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_rows(&dir, k, rows)?;
     let json = RunJson {

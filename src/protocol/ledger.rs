@@ -69,15 +69,13 @@ impl Bounds {
     /// (`-warmup_tau / snapshot_every`) to `tau_max / snapshot_every`, one of slack each
     /// side; without those keys in `meta_json`, |index| <= 2^24.
     pub fn of(start: &RunStart) -> Self {
-        let meta: serde_json::Value = serde_json::from_str(&start.meta_json).unwrap_or_default();
+        let meta = super::meta::SceneMeta::parse(&start.meta_json);
         let every = start.snapshot_every;
-        let steps = |key: &str| {
-            meta[key]
-                .as_f64()
-                .filter(|t| t.is_finite() && *t >= 0.0)
+        let steps = |t: Option<f64>| {
+            t.filter(|t| t.is_finite() && *t >= 0.0)
                 .map(|t| ((t / every).ceil() + 1.0).min(f64::from(1u32 << 24)) as i64)
         };
-        let (lo, hi) = match (steps("warmup_tau"), steps("tau_max")) {
+        let (lo, hi) = match (steps(meta.warmup_tau), steps(meta.tau_max)) {
             (Some(w), Some(t)) => (-w, t),
             _ => (-(1 << 24), 1 << 24),
         };

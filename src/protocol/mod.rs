@@ -27,6 +27,7 @@ pub mod body;
 pub mod cells;
 pub mod keys;
 pub mod ledger;
+pub mod meta;
 pub mod stream;
 
 use bincode::config::{Configuration, Fixint, Limit, LittleEndian};

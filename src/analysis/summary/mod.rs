@@ -26,13 +26,17 @@ pub use schema::{Numbers, Summary, Windows};
 
 use super::run::RunAnalysis;
 use super::stats::Est;
+use crate::config::EngineKind;
 use crate::theory;
 
 pub use super::stats::slope;
 
 /// `summary.json` of the runs of one scene and engine.
 pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
-    let Some(start) = runs.iter().find_map(|r| r.start.as_ref()) else {
+    let Some((start, meta)) = runs
+        .iter()
+        .find_map(|r| r.start.as_ref().map(|s| (s, &r.meta)))
+    else {
         return Summary {
             scene: scene.into(),
             engine: engine.into(),
@@ -46,7 +50,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         start.restitution,
     );
     // The scene's density: for DSMC the simulated particles per area differ from it.
-    let density = super::run::scene_density(start).unwrap_or(n / (l * l));
+    let density = meta.density().unwrap_or(n / (l * l));
     let dtau = start.collision_window;
     let derived = super::derived::report::derive(runs, dtau, alpha);
     let tau_st = derived.times.st;
@@ -80,7 +84,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
             .unzip();
         slope(&t, &y).map(|s| -0.5 * s)
     }));
-    let md = engine == "md";
+    let md = EngineKind::named(engine) == Some(EngineKind::Md);
     let g0 = if md {
         theory::g0_henderson(density)
     } else {

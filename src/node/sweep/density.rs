@@ -8,6 +8,7 @@
 //! `density.csv`, `table.md` (the table README shows), the charts and the reading.
 
 use super::{Point, Q, q};
+use crate::config::EngineKind;
 use crate::figures::chart::{Chart, Corner, Mark, Series};
 use std::fmt::Write as _;
 
@@ -63,7 +64,9 @@ impl Pair<'_> {
 pub fn pairs(points: &[Point]) -> Vec<Pair<'_>> {
     points
         .chunks(2)
-        .filter(|c| c.len() == 2 && c[0].engine() == "md" && c[1].engine() == "dsmc")
+        .filter(|c| {
+            c.len() == 2 && c[0].engine() == EngineKind::Md && c[1].engine() == EngineKind::Dsmc
+        })
         .map(|c| Pair {
             n: c[0].variant.x,
             md: &c[0],

@@ -10,6 +10,7 @@
 
 pub mod charts;
 pub mod density;
+pub mod maps;
 pub mod output;
 pub mod plan;
 
@@ -96,9 +97,9 @@ impl Point {
         e.value.is_finite().then(|| (e.value, e.err_or_zero()))
     }
 
-    /// Engine name.
-    pub fn engine(&self) -> &'static str {
-        self.variant.scene.engine.as_str()
+    /// Its engine.
+    pub fn engine(&self) -> EngineKind {
+        self.variant.scene.engine
     }
 }
 
@@ -218,7 +219,7 @@ pub fn run(v: Variant) -> anyhow::Result<Point> {
 
 fn run_md(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     let mut an = RunAnalysis::default();
-    let start = run_start(s, "md", k);
+    let start = run_start(s, EngineKind::Md, k);
     let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
     let r = Md::new(s.md_params(k))
         .with_context(|| s.name.clone())?
@@ -240,7 +241,7 @@ fn run_md(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
 
 fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     let mut an = RunAnalysis::default();
-    let start = run_start(s, "dsmc", k);
+    let start = run_start(s, EngineKind::Dsmc, k);
     let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
     let r = Dsmc::new(s.dsmc_params(k)).run(&mut SnapshotsOnly(&mut stream));
     let outcome = match r.outcome {

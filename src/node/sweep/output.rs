@@ -7,6 +7,7 @@
 use super::charts::{curve_error, error};
 use super::plan::Sweep;
 use super::{Point, q};
+use crate::config::EngineKind;
 use crate::theory;
 use anyhow::Context;
 use std::fmt::Write as _;
@@ -31,7 +32,7 @@ fn opt(v: Option<(f64, f64)>) -> String {
 /// One CSV row.
 fn row(p: &Point, reference: Option<&Point>) -> String {
     let s = &p.variant.scene;
-    let md = p.engine() == "md";
+    let md = p.engine() == EngineKind::Md;
     let n = if md { s.particles } else { s.dsmc.particles };
     let (dt, cell) = if md {
         (String::new(), String::new())
@@ -197,7 +198,7 @@ fn read_hcs(points: &[Point]) -> String {
         r.hcs_rate.err
     );
     // Which method first reaches 1 % in zeta and 0.0015 in a2.
-    for engine in ["dsmc", "md"] {
+    for engine in [EngineKind::Dsmc, EngineKind::Md] {
         let ok = points[1..]
             .iter()
             .filter(|p| p.engine() == engine)
@@ -211,7 +212,7 @@ fn read_hcs(points: &[Point]) -> String {
                 let _ = writeln!(
                     s,
                     "{}: the cheapest point within 1 % of ζ*_ref and 0.0015 of a2_ref is {} ({}) at {:.2} s.",
-                    engine.to_uppercase(),
+                    engine.as_str().to_uppercase(),
                     p.variant.group,
                     p.variant.label,
                     p.wall
@@ -221,7 +222,7 @@ fn read_hcs(points: &[Point]) -> String {
                 let _ = writeln!(
                     s,
                     "{}: no point is within 1 % of ζ*_ref and 0.0015 of a2_ref.",
-                    engine.to_uppercase()
+                    engine.as_str().to_uppercase()
                 );
             }
         }
@@ -306,12 +307,13 @@ fn first_of_each_kind(p: &Point) -> Vec<String> {
     out.iter().map(ToString::to_string).collect()
 }
 
-fn read_stability(points: &[Point]) -> String {
+/// The MD half of the stability reading: which runs collapsed, with and without TC.
+fn read_collapse(points: &[Point]) -> String {
     let mut s = String::new();
     for tc in [false, true] {
         let md: Vec<&Point> = points
             .iter()
-            .filter(|p| p.engine() == "md" && p.variant.scene.md.tc.is_some() == tc)
+            .filter(|p| p.engine() == EngineKind::Md && p.variant.scene.md.tc.is_some() == tc)
             .collect();
         if md.is_empty() {
             continue;
@@ -344,7 +346,15 @@ fn read_stability(points: &[Point]) -> String {
             );
         }
     }
-    let ds: Vec<&Point> = points.iter().filter(|p| p.engine() == "dsmc").collect();
+    s
+}
+
+fn read_stability(points: &[Point]) -> String {
+    let mut s = read_collapse(points);
+    let ds: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.engine() == EngineKind::Dsmc)
+        .collect();
     let onsets: Vec<f64> = ds.iter().filter_map(|p| onset(p).map(|o| o.0)).collect();
     if !ds.is_empty() {
         let done = ds
