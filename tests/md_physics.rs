@@ -189,11 +189,18 @@ fn stable_box_cools_by_haff_with_the_sonine_a2() {
     }
     let (zeta, zeta_se) = mean_se(&zetas);
     let zeta_eff = theory("zeta_eff_per_actual_collision_vNE");
-    // Cooling per actual collision within 1 % of zeta_eff = 0.0943 (theory.md section 1).
+    // Cooling per actual collision: zeta_eff = 0.0943 (theory.md section 1) within 3 SE,
+    // and the lowest-order 0.095, 0.7 % away, outside 3 SE: a 1 % band held both. The SE
+    // (about 1e-4 over the runs, 0.11 % of zeta) must be below 0.2 % for that to tell.
     assert!(zeta_se < 0.002 * zeta_eff, "zeta SE {zeta_se}");
     assert!(
-        (zeta - zeta_eff).abs() < 0.01 * zeta_eff,
-        "zeta {zeta} +- {zeta_se}"
+        (zeta - zeta_eff).abs() < 3.0 * zeta_se,
+        "zeta {zeta} +- {zeta_se} vs zeta_eff {zeta_eff}"
+    );
+    let zeta0 = gran_node::theory::zeta0(0.9);
+    assert!(
+        (zeta - zeta0).abs() > 3.0 * zeta_se,
+        "zeta {zeta} +- {zeta_se} cannot tell zeta_eff from the lowest-order {zeta0}"
     );
     // HCS a2: -0.030 +- 0.006. Statistics: one snapshot of N = 1000 has sd(a2) ~ 0.07;
     // over 46 snapshots and the runs the SE must come out <= 0.002 (checked). Finite-N

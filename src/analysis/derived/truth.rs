@@ -109,6 +109,13 @@ fn tau_star_and_tau_st_are_found_in_the_noise_of_ten_runs() {
     let weak = ensemble(0.004, noise, 7);
     let (star, err) = weak[0];
     assert!(star.is_some(), "weak maximum lost");
+    // Below the old 3-SE gate, which returned no tau* at all for it.
+    let runs: Vec<RunAnalysis> = (0..10)
+        .map(|s| a2_curve(25.0, 45.0, 0.004, noise, 7 + s))
+        .collect();
+    let rise = times(&runs.iter().collect::<Vec<_>>(), 5.0).rise_se;
+    eprintln!("weak maximum: tau* {star:?} +- {err:?}, rise {rise:?} SE");
+    assert!(rise.is_some_and(|r| r < 3.0), "rise {rise:?}");
     let strong: f64 = all.iter().filter_map(|e| e[0].1).sum::<f64>() / all.len() as f64;
     assert!(err.expect("error") > 1.5 * strong, "{err:?} vs {strong}");
 }

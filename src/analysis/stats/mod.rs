@@ -30,10 +30,15 @@ impl Est {
     /// Mean and standard error of the mean of `v`; None for no values, an unknown
     /// error (NaN) for one.
     pub fn of(v: &[f64]) -> Option<Est> {
-        Some(Est {
-            value: mean(v)?,
-            err: sd(v).map_or(f64::NAN, |s| s / (v.len() as f64).sqrt()),
-        })
+        let value = mean(v)?;
+        let n = v.len() as f64;
+        let err = if v.len() > 1 {
+            let var = v.iter().map(|x| (x - value).powi(2)).sum::<f64>() / (n - 1.0);
+            (var / n).sqrt()
+        } else {
+            f64::NAN
+        };
+        Some(Est { value, err })
     }
 
     /// The error, or 0 when it is not known (for drawing and tables).

@@ -243,7 +243,8 @@ pub fn charts(points: &[Point]) -> Vec<(String, Chart)> {
                 log_x: false,
                 x_range: Some((0.0, top * 1.05)),
                 series,
-                legend: Corner::UpperLeft,
+                // The low-density differences sit near 0 at the upper left.
+                legend: Corner::LowerLeft,
             };
             (format!("density_{name}"), chart)
         })
