@@ -202,3 +202,41 @@ fn the_quick_density_sweep_pairs_md_with_dsmc_and_fits_the_n_to_0_limit() {
         );
     }
 }
+
+#[test]
+fn the_quick_scaling_benchmark_writes_its_table_and_chart() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = bin()
+        .args(["bench", "--scaling", "--quick", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("bench");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = dir.path().join("scaling");
+    let csv = std::fs::read_to_string(d.join("scaling.csv")).expect("scaling.csv");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect();
+    // n = 0.05 and 0.0125 at N = 4000 and 16000; at least 20 collisions per disk (10 N
+    // binary collisions); a disk crosses more cells between collisions the longer its
+    // mean free path (4x at the lower density): more crossings per collision.
+    assert_eq!(rows.len(), 4, "{csv}");
+    for r in &rows {
+        assert!(r[2] >= 10.0 * r[1], "collisions {r:?}");
+        assert!(r[5] > 0.0 && r[6] > 0.0 && r[6] < r[5], "ns {r:?}");
+        assert!(r[7] > 0.0, "bytes {r:?}");
+    }
+    assert!(rows[2][3] > 1.5 * rows[0][3], "crossings {rows:?}");
+    let table = std::fs::read_to_string(d.join("table.md")).expect("table.md");
+    assert!(table.starts_with("Machine: ") && table.contains("| ns / collision |"));
+    for ext in ["svg", "png"] {
+        let f = d.join(format!("ns_per_collision.{ext}"));
+        assert!(
+            f.metadata().is_ok_and(|m| m.len() > 1000),
+            "{}",
+            f.display()
+        );
+    }
+}

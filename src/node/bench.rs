@@ -57,7 +57,12 @@ pub struct BenchArgs {
     /// Output folder of the sweeps.
     #[arg(long, default_value = "bench-out", value_name = "DIR")]
     out: PathBuf,
-    /// Sweeps: a corner of each grid with fewer particles and runs (a minute or so).
+    /// Instead: the MD scaling benchmark (elastic, n = 0.05 and 0.0125, N = 4000 to
+    /// 256000): ns per collision and per event against N; writes OUT/scaling/.
+    #[arg(long)]
+    scaling: bool,
+    /// Sweeps and --scaling: a corner of each grid with fewer particles and runs (a
+    /// minute or so; --scaling: N = 4000 and 16000 only).
     #[arg(long)]
     quick: bool,
     /// Sweeps: the folder holding the shipped scenes they start from.
@@ -113,6 +118,10 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         super::bench_sweep::run(&a.sweep, &a.nodes, &a.out, a.quick)?;
         return Ok(ExitCode::SUCCESS);
     }
+    if a.scaling {
+        super::bench_scaling::run(&a.nodes, &a.out, a.quick)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     if a.bus {
         super::bench_bus::run(&scenes[0])?;
         return Ok(ExitCode::SUCCESS);
@@ -147,7 +156,7 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Runs replica `k` of `scene` with no observer and times it.
-fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
+pub(super) fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
     let cpu = ProcessTime::now();
     let wall = Instant::now();
     let mut md = Md::new(scene.md_params(k))?;

@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod bench;
 mod bench_bus;
 mod bench_dsmc;
+mod bench_scaling;
 mod bench_sweep;
 mod children;
 pub mod dsmc;
