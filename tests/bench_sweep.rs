@@ -220,11 +220,11 @@ fn the_quick_scaling_benchmark_writes_its_table_and_chart() {
         .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
         .collect();
     // n = 0.05 and 0.0125 at N = 4000 and 16000; at least 20 collisions per disk (10 N
-    // binary collisions); a disk crosses more cells between collisions the longer its
+    // binary collisions) and 10^6 collisions; a disk crosses more cells between collisions the longer its
     // mean free path (4x at the lower density): more crossings per collision.
     assert_eq!(rows.len(), 4, "{csv}");
     for r in &rows {
-        assert!(r[2] >= 10.0 * r[1], "collisions {r:?}");
+        assert!(r[2] >= 10.0 * r[1] && r[2] >= 1e6, "collisions {r:?}");
         assert!(r[5] > 0.0 && r[6] > 0.0 && r[6] < r[5], "ns {r:?}");
         assert!(r[7] > 0.0, "bytes {r:?}");
     }

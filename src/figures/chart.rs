@@ -325,11 +325,11 @@ fn label<'a, DB: DrawingBackend + 'a>(drawn: &mut Anno<'a, DB>, s: &Series) {
         });
 }
 
-/// A log-axis label, on decades only (the axes span at least one): plain for 0.01 to
-/// 1e4, else scientific; the ticks between decades are left unlabelled.
+/// A log-axis label at 1, 2 and 5 times a power of ten (the ticks between are left
+/// unlabelled): plain for 0.01 to 1e4, else scientific.
 fn log_tick(v: f64) -> String {
-    let decade = v.abs().log10();
-    if (decade - decade.round()).abs() > 1e-6 {
+    let mantissa = v.abs() / 10f64.powf(v.abs().log10().floor());
+    if ![1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6) {
         String::new()
     } else if (0.01..1e4).contains(&v.abs()) {
         tick(v)

@@ -1,7 +1,7 @@
 //! `gran-node bench --scaling`: the MD engine's cost per collision against N.
 //!
 //! Owns: elastic equilibrium runs at n = 0.05 and 0.0125 for N = 4000 ... 256 000 (a warm-up
-//! of 2 tau and 10 tau measured: at least 20 collisions per disk), timed in CPU seconds
+//! of 2 tau, then at least 10 tau: 20 collisions per disk, and 10^6 collisions at least), timed in CPU seconds
 //! over the whole run like `gran-node bench`, and their files: `scaling.csv`, `table.md`
 //! and the chart `ns_per_collision` (against N, one line per density), headed by the
 //! machine's CPU model and cache sizes.
@@ -30,7 +30,8 @@ fn scene(base: &Scene, n: f64, n_disks: usize) -> Scene {
     s.box_mfp = s.box_side / theory::lambda_h(n);
     s.restitution = 1.0;
     s.warmup_tau = 2.0;
-    s.tau_max = 10.0;
+    // At least 20 collisions per disk, and at least 10^6 collisions to time.
+    s.tau_max = (1e6 / n_disks as f64 - s.warmup_tau).max(10.0);
     s.md.cell_size = None;
     s
 }
@@ -147,10 +148,10 @@ fn ns_chart(rows: &[BenchRow], machine: &str) -> Chart {
         })
         .collect();
     Chart {
-        title: format!("MD cost per collision ({machine})")
-            .chars()
-            .take(90)
-            .collect(),
+        title: format!(
+            "MD cost per collision, {}",
+            machine.split([',', ';']).next().unwrap_or("")
+        ),
         x: "disks N".into(),
         y: "CPU ns per collision".into(),
         log_x: true,
