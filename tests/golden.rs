@@ -3,10 +3,10 @@
 //! one event).
 //!
 //! `tests/data/golden/<scene>/md/` holds what `gran-node md --offline --out` wrote for
-//! `small-hcs` (20 runs), `collapse` (it collapses at tau 5.5) and `small-elastic` at commit
-//! 0234c2d; the MD engine, its parameters and its writer are unchanged since bc80919 (`git
-//! diff bc80919 -- src/engine/md src/node/md.rs src/config` shows only moves of code), so
-//! these are bc80919's outputs too. CSVs must match exactly; JSON reports too, except their
+//! `small-hcs` (20 runs), `collapse` (it collapses at tau 5.5) and `small-elastic` at the
+//! commit that added them; the MD engine, its parameters and its writer are unchanged since
+//! bc80919 (`git diff bc80919 -- src/engine/md src/node/md.rs src/config` shows only moves of
+//! code), so these are bc80919's outputs too. CSVs must match exactly; JSON reports too, except their
 //! wall-time and rate fields.
 
 use crate::procs::bin;

@@ -31,7 +31,7 @@ fn scene(base: &Scene, n: f64, n_disks: usize) -> Scene {
     s.restitution = 1.0;
     s.warmup_tau = 2.0;
     // At least 20 collisions per disk, and at least 10^6 collisions to time.
-    s.tau_max = (1e6 / n_disks as f64 - s.warmup_tau).max(10.0);
+    s.tau_max = (1e6 / n_disks as f64).max(10.0);
     s.md.cell_size = None;
     s
 }
