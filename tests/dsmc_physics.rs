@@ -136,8 +136,19 @@ fn hcs_cools_at_the_measured_zeta_with_a2_below_first_sonine() {
     // Standard errors from the spread over runs; the test needs SE(a2) <= 0.0005.
     assert!(a2e <= 0.0005, "a2 SE {a2e}");
     assert!((z / 0.0943 - 1.0).abs() < 0.003, "zeta {z} +- {ze}");
-    // -0.0305 +- 0.0015: excludes first Sonine (-0.027) on purpose (the a3 effect).
-    assert!((a2 + 0.0305).abs() < 0.0015, "a2 {a2} +- {a2e}");
+    // The reference is not this code's output: an independent DSMC probe (a separate
+    // program written for the project's research notes, 2D, alpha = 0.9, HCS-scaled)
+    // measured -0.030 +- 0.001, from -0.0296 (one homogeneous cell) to -0.0309 over cell
+    // sizes of 0.2-0.4 mfp and steps of 0.05-0.3; the band is +-0.002 around it (that
+    // spread plus 3 SE of this test's 0.0005). It excludes both first-Sonine values,
+    // -0.0269 (van Noije-Ernst) and -0.0276 (Brilliantov-Poeschel corrected): a3 matters.
+    assert!((a2 + 0.030).abs() < 0.002, "a2 {a2} +- {a2e}");
+    for sonine in [-0.02686, -0.02760] {
+        assert!(
+            (a2 - sonine).abs() > 3.0 * a2e,
+            "a2 {a2} +- {a2e} vs {sonine}"
+        );
+    }
 }
 
 #[test]
