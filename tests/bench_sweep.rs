@@ -214,21 +214,45 @@ fn the_quick_scaling_benchmark_writes_its_table_and_chart() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = dir.path().join("scaling");
     let csv = std::fs::read_to_string(d.join("scaling.csv")).expect("scaling.csv");
-    let rows: Vec<Vec<f64>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let rows: Vec<std::collections::BTreeMap<&str, f64>> = lines
+        .map(|l| {
+            head.iter()
+                .copied()
+                .zip(l.split(',').map(|x| x.parse().expect("number")))
+                .collect()
+        })
         .collect();
     // n = 0.05 and 0.0125 at N = 4000 and 16000; at least 20 collisions per disk (10 N
-    // binary collisions) and 10^6 collisions; a disk crosses more cells between collisions the longer its
-    // mean free path (4x at the lower density): more crossings per collision.
+    // binary collisions) and 10^6 collisions.
     assert_eq!(rows.len(), 4, "{csv}");
     for r in &rows {
-        assert!(r[2] >= 10.0 * r[1] && r[2] >= 1e6, "collisions {r:?}");
-        assert!(r[5] > 0.0 && r[6] > 0.0 && r[6] < r[5], "ns {r:?}");
-        assert!(r[7] > 0.0, "bytes {r:?}");
+        assert!(
+            r["collisions"] >= 10.0 * r["particles"] && r["collisions"] >= 1e6,
+            "{r:?}"
+        );
+        assert!(r["ns_per_event"] > 0.0 && r["ns_per_event"] < r["ns_per_collision"]);
+        assert!(r["bytes_per_disk"] > 0.0, "{r:?}");
     }
-    assert!(rows[2][3] > 1.5 * rows[0][3], "crossings {rows:?}");
+    // Crossings per collision: a disk's path between collisions, Enskog's mean free path
+    // 1/(2 sqrt 2 n sigma g0(n)), over the cell side L/cells. Between the two densities at
+    // N = 4000 that ratio is known; the elastic runs average 10^6 collisions (statistical
+    // error < 0.1 %), so the 2 % allowed is for what Enskog's lambda leaves out at n = 0.05
+    // (velocity correlations, about 1 %).
+    let per_collision = |r: &std::collections::BTreeMap<&str, f64>| {
+        let n = r["density"];
+        let lambda = 1.0 / (2.0 * 2f64.sqrt() * n * gran_node::theory::g0_henderson(n));
+        let cell = (r["particles"] / n).sqrt() / r["cells_per_side"];
+        lambda / cell
+    };
+    let (dense, dilute) = (&rows[0], &rows[2]);
+    let want = per_collision(dilute) / per_collision(dense);
+    let got = dilute["crossings_per_collision"] / dense["crossings_per_collision"];
+    assert!(
+        (got / want - 1.0).abs() < 0.02,
+        "crossings ratio {got} vs {want}: {rows:?}"
+    );
     let table = std::fs::read_to_string(d.join("table.md")).expect("table.md");
     assert!(table.starts_with("Machine: ") && table.contains("| ns / collision |"));
     for ext in ["svg", "png"] {

@@ -139,10 +139,12 @@ fn hcs_cools_at_the_measured_zeta_with_a2_below_first_sonine() {
     // The reference is not this code's output: an independent DSMC probe (a separate
     // program written for the project's research notes, 2D, alpha = 0.9, HCS-scaled)
     // measured -0.030 +- 0.001, from -0.0296 (one homogeneous cell) to -0.0309 over cell
-    // sizes of 0.2-0.4 mfp and steps of 0.05-0.3; the band is +-0.002 around it (that
-    // spread plus 3 SE of this test's 0.0005). It excludes both first-Sonine values,
-    // -0.0269 (van Noije-Ernst) and -0.0276 (Brilliantov-Poeschel corrected): a3 matters.
-    assert!((a2 + 0.030).abs() < 0.002, "a2 {a2} +- {a2e}");
+    // sizes of 0.2-0.4 mfp and steps of 0.05-0.3. The band is that error and 3 of this
+    // test's largest allowed SE (0.0005) in quadrature: sqrt(0.001^2 + 0.0015^2) = 0.0018
+    // (the old band, +-0.0015 around -0.0305, was this code's own output). It excludes
+    // both first-Sonine values, -0.0269 (van Noije-Ernst) and -0.0276 (Brilliantov-
+    // Poeschel corrected): the a3 term matters.
+    assert!((a2 + 0.030).abs() < 0.0018, "a2 {a2} +- {a2e}");
     for sonine in [-0.02686, -0.02760] {
         assert!(
             (a2 - sonine).abs() > 3.0 * a2e,

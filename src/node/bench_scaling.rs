@@ -90,44 +90,76 @@ fn ns_per_event(r: &BenchRow) -> f64 {
     ns_per_collision(r) / (1.0 + r.crossings_per_collision)
 }
 
+/// The columns of one row: name in the CSV, heading in the table, and the value (full
+/// precision, as the table shows it).
+fn columns(r: &BenchRow) -> [(&'static str, &'static str, String, String); 9] {
+    let f = |v: f64, d: usize| (v.to_string(), format!("{v:.d$}"));
+    let cols = [
+        (
+            "density",
+            "n",
+            (r.density.to_string(), r.density.to_string()),
+        ),
+        (
+            "particles",
+            "N",
+            (r.particles.to_string(), r.particles.to_string()),
+        ),
+        (
+            "cells_per_side",
+            "cells",
+            (r.cells.to_string(), r.cells.to_string()),
+        ),
+        (
+            "collisions",
+            "collisions",
+            (r.collisions.to_string(), r.collisions.to_string()),
+        ),
+        (
+            "crossings_per_collision",
+            "crossings / collision",
+            f(r.crossings_per_collision, 2),
+        ),
+        ("cpu_s", "CPU s", f(r.cpu_seconds, 2)),
+        (
+            "ns_per_collision",
+            "ns / collision",
+            f(ns_per_collision(r), 0),
+        ),
+        ("ns_per_event", "ns / event", f(ns_per_event(r), 0)),
+        ("bytes_per_disk", "B / disk", f(r.bytes_per_disk, 0)),
+    ];
+    cols.map(|(c, t, (full, shown))| (c, t, full, shown))
+}
+
 fn csv(rows: &[BenchRow]) -> String {
-    let mut s = String::from(
-        "density,particles,collisions,crossings_per_collision,cpu_s,ns_per_collision,ns_per_event,bytes_per_disk\n",
-    );
+    let Some(first) = rows.first() else {
+        return String::new();
+    };
+    let head: Vec<&str> = columns(first).iter().map(|c| c.0).collect();
+    let mut s = head.join(",") + "\n";
     for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{}",
-            r.density,
-            r.particles,
-            r.collisions,
-            r.crossings_per_collision,
-            r.cpu_seconds,
-            ns_per_collision(r),
-            ns_per_event(r),
-            r.bytes_per_disk
-        );
+        let v: Vec<String> = columns(r).into_iter().map(|c| c.2).collect();
+        let _ = writeln!(s, "{}", v.join(","));
     }
     s
 }
 
 fn table(rows: &[BenchRow], machine: &str) -> String {
-    let mut s = format!(
-        "Machine: {machine}.\n\n| n | N | collisions | crossings / collision | CPU s | ns / collision | ns / event | B / disk |\n|---|---|---|---|---|---|---|---|\n"
+    let mut s = format!("Machine: {machine}.\n\n");
+    let Some(first) = rows.first() else {
+        return s;
+    };
+    let head: Vec<&str> = columns(first).iter().map(|c| c.1).collect();
+    let _ = writeln!(
+        s,
+        "| {} |\n|{}",
+        head.join(" | "),
+        "---|".repeat(head.len())
     );
     for r in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} |",
-            r.density,
-            r.particles,
-            r.collisions,
-            r.crossings_per_collision,
-            r.cpu_seconds,
-            ns_per_collision(r),
-            ns_per_event(r),
-            r.bytes_per_disk
-        );
+        let v: Vec<String> = columns(r).into_iter().map(|c| c.3).collect();
+        let _ = writeln!(s, "| {} |", v.join(" | "));
     }
     s
 }

@@ -36,8 +36,26 @@ pub struct Derived {
     values: Vec<Option<Est>>,
 }
 
+/// Where each number [`numbers`] gives goes in a summary, in its order.
+type Slot = fn(&mut Numbers) -> &mut Option<Est>;
+const SLOTS: [Slot; 13] = [
+    |n| &mut n.tau_star,
+    |n| &mut n.tau_st,
+    |n| &mut n.a2_max,
+    |n| &mut n.s_n,
+    |n| &mut n.s_n_corrected,
+    |n| &mut n.t_over_haff_at_tau_st,
+    |n| &mut n.t_over_haff_at_tau_st_sonine,
+    |n| &mut n.t_over_haff_at_tau_st_granular,
+    |n| &mut n.t_over_haff_at_tau_st_granular_sonine,
+    |n| &mut n.t_over_haff_at_tau_star,
+    |n| &mut n.t_over_haff_at_tau_star_sonine,
+    |n| &mut n.t_over_haff_at_tau_star_granular,
+    |n| &mut n.t_over_haff_at_tau_star_granular_sonine,
+];
+
 /// tau\*, tau_st, a2_max, s_n, s_n_corrected, then T/T_Haff at tau_st and at tau\*
-/// ([`HAFF`] order) of the runs `runs[idx]`, `corrected` holding each run's corrected
+/// ([`HAFF`] order) of the runs `runs[idx]` (the order of [`SLOTS`]), `corrected` holding each run's corrected
 /// rate.
 fn numbers(
     runs: &[&RunAnalysis],
@@ -77,6 +95,7 @@ pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64) -> Derived {
     let corrected: Vec<Option<f64>> = corrected_fits.iter().map(|f| f.map(|f| f.rate)).collect();
     let all: Vec<usize> = (0..runs.len()).collect();
     let value = numbers(runs, &corrected, &all, dtau, zetas);
+    debug_assert_eq!(value.len(), SLOTS.len(), "a number without a slot");
     let err = bootstrap(runs.len(), |idx| {
         numbers(runs, &corrected, idx, dtau, zetas)
     });
@@ -105,20 +124,9 @@ pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64) -> Derived {
 impl Derived {
     /// Puts the numbers and the s_n fit windows into a summary's.
     pub fn fill(&self, n: &mut Numbers, w: &mut Windows) {
-        let v = |k: usize| self.values.get(k).copied().flatten();
-        n.tau_star = v(0);
-        n.tau_st = v(1);
-        n.a2_max = v(2);
-        n.s_n = v(3);
-        n.s_n_corrected = v(4);
-        n.t_over_haff_at_tau_st = v(5);
-        n.t_over_haff_at_tau_st_sonine = v(6);
-        n.t_over_haff_at_tau_st_granular = v(7);
-        n.t_over_haff_at_tau_st_granular_sonine = v(8);
-        n.t_over_haff_at_tau_star = v(9);
-        n.t_over_haff_at_tau_star_sonine = v(10);
-        n.t_over_haff_at_tau_star_granular = v(11);
-        n.t_over_haff_at_tau_star_granular_sonine = v(12);
+        for (slot, v) in SLOTS.iter().zip(&self.values) {
+            *slot(n) = *v;
+        }
         let windows = |f: &[Fit]| f.iter().map(|f| f.window).collect::<Vec<_>>();
         w.s_n_fit_per_run = windows(&self.literal);
         w.s_n_corrected_fit_per_run = windows(&self.corrected);

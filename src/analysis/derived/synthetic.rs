@@ -140,7 +140,8 @@ pub fn a2_curve(hinge: f64, top: f64, rise: f64, noise: f64, seed: u64) -> RunAn
     r
 }
 
-fn insert(r: &mut RunAnalysis, k: i64, stats: crate::analysis::fields::SnapshotStats) {
+/// Adds snapshot `k` (tau = k) with `stats` to `r`.
+pub fn insert(r: &mut RunAnalysis, k: i64, stats: crate::analysis::fields::SnapshotStats) {
     let tau = k as f64;
     r.rows.insert(
         k,

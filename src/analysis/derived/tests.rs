@@ -1,7 +1,6 @@
 //! Tests of the derived times against synthetic runs with known answers.
 use super::*;
 use crate::analysis::fields::SnapshotStats;
-use crate::analysis::run::Row;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
@@ -36,15 +35,7 @@ fn run(seed: u64, noise: f64) -> RunAnalysis {
             n_max: if tau < 0.0 { 1.8 } else { n_max },
             delta_u: 0.05,
         };
-        r.rows.insert(
-            k,
-            Row {
-                tau,
-                time: tau,
-                collisions: 0,
-                stats,
-            },
-        );
+        synthetic::insert(&mut r, k, stats);
     }
     r
 }
