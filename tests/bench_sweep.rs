@@ -264,3 +264,40 @@ fn the_quick_scaling_benchmark_writes_its_table_and_chart() {
         );
     }
 }
+
+/// `--baseline` runs every point twice as child processes; with this same binary as the
+/// baseline, the two runs of a point are the same deterministic run, so their collision
+/// and crossing counts must agree exactly, and the table gets the speed-up lines.
+#[test]
+fn a_scaling_baseline_runs_each_point_beside_this_build() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = bin()
+        .args(["bench", "--scaling", "--quick", "--baseline"])
+        .arg(env!("CARGO_BIN_EXE_gran-node"))
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("bench");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = dir.path().join("scaling");
+    let read = |f: &str| std::fs::read_to_string(d.join(f)).expect(f);
+    let cols = |t: String| -> Vec<Vec<String>> {
+        t.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let (now, old) = (cols(read("scaling.csv")), cols(read("baseline.csv")));
+    assert_eq!(now.len(), 4);
+    for (a, b) in now.iter().zip(&old) {
+        // density, particles, collisions, crossings per collision.
+        for k in [0, 1, 3, 4] {
+            assert_eq!(a[k], b[k], "{a:?} vs {b:?}");
+        }
+    }
+    let table = read("table.md");
+    assert!(
+        table.contains("| speed-up |") && table.contains("over N = 4000"),
+        "{table}"
+    );
+}

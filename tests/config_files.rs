@@ -25,7 +25,7 @@ fn toml_files(dir: &Path) -> Vec<PathBuf> {
 
 fn load_one(path: &Path) -> Scene {
     match config::load(path) {
-        Ok(Loaded::Scene(scene)) => scene,
+        Ok(Loaded::Scene(scene)) => *scene,
         Ok(Loaded::Suite(_)) => panic!("{}: is a suite", path.display()),
         Err(e) => panic!("{e}"),
     }

@@ -440,6 +440,14 @@ impl Checker<'_> {
                     "> 0",
                 )?
                 .unwrap_or(defaults.overlap_tolerance),
+            renumber_every: self
+                .opt_float(
+                    "md.renumber_every",
+                    raw.renumber_every,
+                    |r| r >= 0.0,
+                    ">= 0 tau",
+                )?
+                .unwrap_or(defaults.renumber_every),
         })
     }
 

@@ -219,7 +219,7 @@ pub struct Suite {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Loaded {
     /// A scene file (`[scene]`, optional `[md]`).
-    Scene(Scene),
+    Scene(Box<Scene>),
     /// A suite file (`[suite] scenes = [...]`).
     Suite(Suite),
 }
@@ -228,7 +228,7 @@ impl Loaded {
     /// The scenes: one for a scene file, the listed ones for a suite.
     pub fn into_scenes(self) -> Vec<Scene> {
         match self {
-            Self::Scene(scene) => vec![scene],
+            Self::Scene(scene) => vec![*scene],
             Self::Suite(suite) => suite.scenes,
         }
     }
@@ -236,7 +236,7 @@ impl Loaded {
     /// Every scene run by `engine` (the `gran-node md|dsmc` override).
     pub fn with_engine(self, engine: EngineKind) -> Self {
         match self {
-            Self::Scene(scene) => Self::Scene(scene.with_engine(engine)),
+            Self::Scene(scene) => Self::Scene(Box::new(scene.with_engine(engine))),
             Self::Suite(Suite { path, scenes }) => Self::Suite(Suite {
                 path,
                 scenes: scenes.into_iter().map(|s| s.with_engine(engine)).collect(),
@@ -292,7 +292,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Loaded, ConfigError> {
     let path = path.as_ref();
     let text = read(path)?;
     match parse_file(path, &text)? {
-        Parsed::Scene(scene) => Ok(Loaded::Scene(*scene)),
+        Parsed::Scene(scene) => Ok(Loaded::Scene(scene)),
         Parsed::Suite(list) => load_suite(path, &list).map(Loaded::Suite),
     }
 }

@@ -45,6 +45,7 @@ pub(super) struct RawMd {
     pub(super) collapse_window: Option<f64>,
     pub(super) rescale_below: Option<f64>,
     pub(super) overlap_tolerance: Option<f64>,
+    pub(super) renumber_every: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -61,6 +61,10 @@ pub struct BenchArgs {
     /// 256000): ns per collision and per event against N; writes OUT/scaling/.
     #[arg(long)]
     scaling: bool,
+    /// --scaling: also run every point with this gran-node binary (an older build, e.g.
+    /// a commit built in a git worktree), each point as a child process of both builds.
+    #[arg(long, value_name = "BIN", requires = "scaling")]
+    baseline: Option<PathBuf>,
     /// Sweeps and --scaling: a corner of each grid with fewer particles and runs (a
     /// minute or so; --scaling: N = 4000 and 16000 only).
     #[arg(long)]
@@ -119,7 +123,7 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if a.scaling {
-        super::bench_scaling::run(&a.nodes, &a.out, a.quick)?;
+        super::bench_scaling::run(&a.nodes, &a.out, a.quick, a.baseline.as_deref())?;
         return Ok(ExitCode::SUCCESS);
     }
     if a.bus {

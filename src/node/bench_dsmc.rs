@@ -67,5 +67,37 @@ pub fn run(path: &Path, tau_max: Option<f64>, threads: usize) -> anyhow::Result<
         "speed-up on {threads} threads: {:.2}x; state {bytes:.1} B/particle",
         one.wall / all.wall
     );
+    let bw = copy_bandwidth();
+    let rate = one.steps as f64 * n / one.wall;
+    println!(
+        "memory: a copy loop moves {:.1} GB/s on 1 thread (read + write); a step moves {} B \
+         per particle (the collide-and-stream pass reads and writes its 32-byte record, the \
+         sort reads it and writes it to the other buffer), so 1 thread at that bandwidth \
+         would do {:.1} M particle-steps/s; measured {:.1} M ({:.0} % of that limit)",
+        bw / 1e9,
+        STEP_BYTES,
+        bw / STEP_BYTES as f64 / 1e6,
+        rate / 1e6,
+        100.0 * rate * STEP_BYTES as f64 / bw
+    );
     Ok(())
+}
+
+/// Bytes one DSMC step moves per particle between memory and the core.
+const STEP_BYTES: usize = 4 * 32;
+
+/// A STREAM-style copy: bytes read plus written per second by one thread copying a
+/// 256 MiB buffer into another (far beyond the caches), best of five.
+fn copy_bandwidth() -> f64 {
+    let n = 32 << 20;
+    let src: Vec<u64> = (0..n as u64).collect();
+    let mut dst = vec![0u64; n];
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        dst.copy_from_slice(&src);
+        std::hint::black_box(&mut dst);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    2.0 * 8.0 * n as f64 / best
 }

@@ -7,8 +7,10 @@
 //! machine's CPU model and cache sizes.
 
 use super::bench::{BenchRow, bench_one};
+use super::bench_baseline::child_row;
 use super::load;
 use crate::config::{EngineKind, Scene};
+use crate::engine::md::Md;
 use crate::figures::chart::{self, Chart, Corner, Mark, Series};
 use crate::theory;
 use anyhow::Context;
@@ -59,27 +61,112 @@ pub fn machine() -> String {
     format!("{cpu}, {cores} cores; {}", caches.join(", "))
 }
 
-/// Runs the benchmark and writes `out/scaling/`.
-pub fn run(nodes: &Path, out: &Path, quick: bool) -> anyhow::Result<()> {
+/// Runs the benchmark and writes `out/scaling/`. With a `baseline` binary, every point
+/// runs as a child process of that binary and of this one, one after the other.
+pub fn run(nodes: &Path, out: &Path, quick: bool, baseline: Option<&Path>) -> anyhow::Result<()> {
     let base = load(&nodes.join("small-elastic.toml"), EngineKind::Md)?.remove(0);
     let sizes = if quick { &SIZES[..2] } else { &SIZES[..] };
-    let mut rows = Vec::new();
+    let (mut rows, mut old) = (Vec::new(), Vec::new());
+    let work = std::env::temp_dir().join(format!("gran-node-scaling-{}", std::process::id()));
     for n in DENSITIES {
         for &big_n in sizes {
-            rows.push(bench_one(&scene(&base, n, big_n), 0)?);
+            let s = scene(&base, n, big_n);
+            let Some(b) = baseline else {
+                rows.push(bench_one(&s, 0)?);
+                continue;
+            };
+            std::fs::create_dir_all(&work)
+                .with_context(|| format!("creating {}", work.display()))?;
+            let this = std::env::current_exe().context("locating this binary")?;
+            old.push(child_row(b, &s, &work)?);
+            rows.push(with_memory(child_row(&this, &s, &work)?, &s)?);
+            println!(
+                "{}",
+                speedup_line(&rows[rows.len() - 1], &old[old.len() - 1])
+            );
         }
     }
-    let dir = out.join("scaling");
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let _ = std::fs::remove_dir_all(&work);
+    write(&out.join("scaling"), &rows, &old, baseline)
+}
+
+fn write(dir: &Path, rows: &[BenchRow], old: &[BenchRow], b: Option<&Path>) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let m = machine();
-    for (name, text) in [("scaling.csv", csv(&rows)), ("table.md", table(&rows, &m))] {
-        let p = dir.join(name);
-        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+    let mut text = table(rows, &m);
+    let mut files = vec![("scaling.csv", csv(rows))];
+    if let Some(b) = b {
+        let _ = writeln!(
+            text,
+            "
+Baseline `{}`, same points, same session:
+",
+            b.display()
+        );
+        text += &table(old, &m)
+            .split_once("\n\n")
+            .map_or(String::new(), |p| p.1.into());
+        text += &speedups(rows, old);
+        files.push(("baseline.csv", csv(old)));
     }
-    chart::render(&ns_chart(&rows, &m), &dir.join("ns_per_collision"))?;
-    println!("{}", table(&rows, &m));
+    files.push(("table.md", text.clone()));
+    for (name, t) in files {
+        let p = dir.join(name);
+        std::fs::write(&p, t).with_context(|| format!("writing {}", p.display()))?;
+    }
+    chart::render(&ns_chart(rows, old, &m), &dir.join("ns_per_collision"))?;
+    println!("{text}");
     println!("wrote {}", dir.display());
     Ok(())
+}
+
+/// Fills in what a child run's JSON does not say: cells per side and bytes per disk of
+/// this build's engine for the scene.
+fn with_memory(mut r: BenchRow, s: &Scene) -> anyhow::Result<BenchRow> {
+    let md = Md::new(s.md_params(0))?;
+    (r.cells, r.bytes_per_disk) = (md.cells_per_side(), md.bytes_per_disk());
+    Ok(r)
+}
+
+fn speedup_line(new: &BenchRow, old: &BenchRow) -> String {
+    format!(
+        "n = {}, N = {}: {:.0} ns/collision against the baseline's {:.0} ({:.2}x)",
+        new.density,
+        new.particles,
+        ns_per_collision(new),
+        ns_per_collision(old),
+        ns_per_collision(old) / ns_per_collision(new)
+    )
+}
+
+fn speedups(rows: &[BenchRow], old: &[BenchRow]) -> String {
+    let mut s = String::from(
+        "\n| n | N | ns / collision | baseline ns / collision | speed-up |\n|---|---|---|---|---|\n",
+    );
+    for (r, o) in rows.iter().zip(old) {
+        let (a, b) = (ns_per_collision(r), ns_per_collision(o));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {a:.0} | {b:.0} | {:.2} |",
+            r.density,
+            r.particles,
+            b / a
+        );
+    }
+    for (name, set) in [("this build", rows), ("baseline", old)] {
+        for n in DENSITIES {
+            let mine: Vec<&BenchRow> = set.iter().filter(|r| r.density == n).collect();
+            if let (Some(a), Some(b)) = (mine.first(), mine.last()) {
+                let ratio = ns_per_collision(b) / ns_per_collision(a);
+                let _ = writeln!(
+                    s,
+                    "\n{name}, n = {n}: ns/collision at N = {} over N = {}: {ratio:.2} (target 1.5)",
+                    b.particles, a.particles
+                );
+            }
+        }
+    }
+    s
 }
 
 fn ns_per_collision(r: &BenchRow) -> f64 {
@@ -108,7 +195,7 @@ fn columns(r: &BenchRow) -> [(&'static str, &'static str, String, String); 9] {
         (
             "cells_per_side",
             "cells",
-            (r.cells.to_string(), r.cells.to_string()),
+            (r.cells.to_string(), shown_or_dash(r.cells > 0, r.cells)),
         ),
         (
             "collisions",
@@ -127,9 +214,17 @@ fn columns(r: &BenchRow) -> [(&'static str, &'static str, String, String); 9] {
             f(ns_per_collision(r), 0),
         ),
         ("ns_per_event", "ns / event", f(ns_per_event(r), 0)),
-        ("bytes_per_disk", "B / disk", f(r.bytes_per_disk, 0)),
+        ("bytes_per_disk", "B / disk", {
+            let (full, shown) = f(r.bytes_per_disk, 0);
+            (full, shown_or_dash(r.bytes_per_disk.is_finite(), shown))
+        }),
     ];
     cols.map(|(c, t, (full, shown))| (c, t, full, shown))
+}
+
+/// `v` as the table shows it, or a dash where a baseline run does not report it.
+fn shown_or_dash(known: bool, v: impl std::fmt::Display) -> String {
+    if known { v.to_string() } else { "—".into() }
 }
 
 fn csv(rows: &[BenchRow]) -> String {
@@ -164,21 +259,26 @@ fn table(rows: &[BenchRow], machine: &str) -> String {
     s
 }
 
-fn ns_chart(rows: &[BenchRow], machine: &str) -> Chart {
-    let series = DENSITIES
-        .iter()
-        .enumerate()
-        .map(|(k, &n)| Series {
-            label: format!("n = {n}"),
-            points: rows
+fn ns_chart(rows: &[BenchRow], old: &[BenchRow], machine: &str) -> Chart {
+    let mut series = Vec::new();
+    for (set, tag, mark) in [(rows, "", Mark::Dots), (old, ", baseline", Mark::Line)] {
+        for (k, &n) in DENSITIES.iter().enumerate() {
+            let points: Vec<(f64, f64, f64)> = set
                 .iter()
                 .filter(|r| r.density == n)
                 .map(|r| (r.particles as f64, ns_per_collision(r), 0.0))
-                .collect(),
-            mark: Mark::Dots,
-            color: k,
-        })
-        .collect();
+                .collect();
+            if !points.is_empty() {
+                let label = format!("n = {n}{tag}");
+                series.push(Series {
+                    label,
+                    points,
+                    mark,
+                    color: k,
+                });
+            }
+        }
+    }
     Chart {
         title: format!(
             "MD cost per collision, {}",

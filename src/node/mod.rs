@@ -4,6 +4,7 @@
 
 pub mod analyze;
 pub mod bench;
+mod bench_baseline;
 mod bench_bus;
 mod bench_dsmc;
 mod bench_scaling;

@@ -6,11 +6,35 @@
 //! that is redistributed once per turn of the array. The current bucket holds a few
 //! events and is scanned linearly for its minimum. Removal is explicit (O(1)), so there
 //! are no stale entries: every disk is in the calendar at most once.
+//!
+//! The calendar stores no times: each disk's event time lives with the disk (read
+//! through [`Times`]), which the engine touches right after a pop anyway.
 
 use super::cells::NONE;
 
+/// Where the calendar reads the event time of a scheduled disk.
+pub trait Times {
+    /// The time disk `i` was scheduled at (unchanged while it is scheduled).
+    fn time(&self, i: u32) -> f64;
+}
+
+impl Times for [f64] {
+    fn time(&self, i: u32) -> f64 {
+        self[i as usize]
+    }
+}
+
 /// Marker of "in the overflow list" in `slot`.
 const OVERFLOW: u32 = u32::MAX - 1;
+
+/// One disk's place in the calendar: its bucket (or [`OVERFLOW`], or [`NONE`] when not
+/// scheduled) and its bucket-list neighbours, in one record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Link {
+    slot: u32,
+    next: u32,
+    prev: u32,
+}
 
 /// The calendar. Times are the engine's epoch times (start at 0, never negative).
 #[derive(Debug, Clone)]
@@ -22,10 +46,7 @@ pub struct Calendar {
     overflow_len: usize,
     heads: Vec<u32>,
     overflow: u32,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    slot: Vec<u32>,
-    time: Vec<f64>,
+    links: Vec<Link>,
 }
 
 impl Calendar {
@@ -41,10 +62,14 @@ impl Calendar {
             overflow_len: 0,
             heads: vec![NONE; n],
             overflow: NONE,
-            next: vec![NONE; particles],
-            prev: vec![NONE; particles],
-            slot: vec![NONE; particles],
-            time: vec![f64::INFINITY; particles],
+            links: vec![
+                Link {
+                    slot: NONE,
+                    next: NONE,
+                    prev: NONE
+                };
+                particles
+            ],
         }
     }
 
@@ -56,7 +81,7 @@ impl Calendar {
         self.overflow_len = 0;
         self.heads.fill(NONE);
         self.overflow = NONE;
-        self.slot.fill(NONE);
+        self.links.iter_mut().for_each(|l| l.slot = NONE);
     }
 
     /// Number of pending events.
@@ -78,7 +103,7 @@ impl Calendar {
 
     /// Bytes held (for the memory report).
     pub fn bytes(&self) -> usize {
-        4 * self.heads.len() + 20 * self.next.len()
+        4 * self.heads.len() + size_of::<Link>() * self.links.len()
     }
 
     #[inline]
@@ -90,7 +115,6 @@ impl Calendar {
     /// Schedules disk `i` at time `t` (it must not be scheduled already).
     #[inline]
     pub fn insert(&mut self, i: u32, t: f64) {
-        self.time[i as usize] = t;
         let b = self.bucket_of(t);
         if b - self.cur <= self.mask {
             let s = (b & self.mask) as u32;
@@ -108,24 +132,29 @@ impl Calendar {
 
     #[inline]
     fn link(&mut self, i: u32, s: u32, h: u32) {
-        self.slot[i as usize] = s;
-        self.next[i as usize] = h;
-        self.prev[i as usize] = NONE;
+        self.links[i as usize] = Link {
+            slot: s,
+            next: h,
+            prev: NONE,
+        };
         if h != NONE {
-            self.prev[h as usize] = i;
+            self.links[h as usize].prev = i;
         }
     }
 
     /// Unschedules disk `i` if it is scheduled.
     #[inline]
     pub fn remove(&mut self, i: u32) {
-        let s = self.slot[i as usize];
+        let Link {
+            slot: s,
+            next: n,
+            prev: p,
+        } = self.links[i as usize];
         if s == NONE {
             return;
         }
-        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
         if p != NONE {
-            self.next[p as usize] = n;
+            self.links[p as usize].next = n;
         } else if s == OVERFLOW {
             self.overflow = n;
         } else {
@@ -135,65 +164,67 @@ impl Calendar {
             self.overflow_len -= 1;
         }
         if n != NONE {
-            self.prev[n as usize] = p;
+            self.links[n as usize].prev = p;
         }
-        self.slot[i as usize] = NONE;
+        self.links[i as usize].slot = NONE;
         self.len -= 1;
     }
 
     /// Removes and returns the disk with the earliest event and its time.
     #[inline]
-    pub fn pop(&mut self) -> Option<(u32, f64)> {
+    pub fn pop(&mut self, times: &(impl Times + ?Sized)) -> Option<(u32, f64)> {
         if self.len == 0 {
             return None;
         }
-        if self.len == self.overflow_len && !self.jump_to_overflow() {
+        if self.len == self.overflow_len && !self.jump_to_overflow(times) {
             return None;
         }
         loop {
             let s = (self.cur & self.mask) as usize;
             let mut k = self.heads[s];
             if k != NONE {
-                let (mut best, mut bt) = (k, self.time[k as usize]);
-                k = self.next[k as usize];
+                let (mut best, mut bt) = (k, times.time(k));
+                k = self.links[k as usize].next;
                 while k != NONE {
-                    let t = self.time[k as usize];
+                    let t = times.time(k);
                     if t < bt {
                         (best, bt) = (k, t);
                     }
-                    k = self.next[k as usize];
+                    k = self.links[k as usize].next;
                 }
                 self.unlink_bucket(best, s);
                 return Some((best, bt));
             }
-            self.advance();
+            self.advance(times);
         }
     }
 
     /// Unlinks disk `i` from bucket `s` (not the overflow list).
     #[inline]
     fn unlink_bucket(&mut self, i: u32, s: usize) {
-        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
+        let Link {
+            next: n, prev: p, ..
+        } = self.links[i as usize];
         if p != NONE {
-            self.next[p as usize] = n;
+            self.links[p as usize].next = n;
         } else {
             self.heads[s] = n;
         }
         if n != NONE {
-            self.prev[n as usize] = p;
+            self.links[n as usize].prev = p;
         }
-        self.slot[i as usize] = NONE;
+        self.links[i as usize].slot = NONE;
         self.len -= 1;
     }
 
     /// With every event in the overflow list, jumps to the turn holding the earliest
     /// one. False when that event never happens (all times infinite).
-    fn jump_to_overflow(&mut self) -> bool {
+    fn jump_to_overflow(&mut self, times: &(impl Times + ?Sized)) -> bool {
         let mut k = self.overflow;
         let mut tmin = f64::INFINITY;
         while k != NONE {
-            tmin = tmin.min(self.time[k as usize]);
-            k = self.next[k as usize];
+            tmin = tmin.min(times.time(k));
+            k = self.links[k as usize].next;
         }
         if !tmin.is_finite() {
             return false;
@@ -202,13 +233,13 @@ impl Calendar {
         // earliest event (or the next boundary), so that `advance` redistributes.
         let turn = self.bucket_of(tmin) & !self.mask;
         self.cur = turn.max((self.cur | self.mask) + 1) - 1;
-        self.advance();
+        self.advance(times);
         true
     }
 
     /// Moves to the next bucket; at each full turn, pulls the overflow events that now
     /// fall inside the horizon into their buckets.
-    fn advance(&mut self) {
+    fn advance(&mut self, times: &(impl Times + ?Sized)) {
         self.cur += 1;
         if self.cur & self.mask != 0 {
             return;
@@ -216,13 +247,29 @@ impl Calendar {
         let mut k = self.overflow;
         self.overflow = NONE;
         while k != NONE {
-            let n = self.next[k as usize];
-            self.slot[k as usize] = NONE;
+            let n = self.links[k as usize].next;
+            self.links[k as usize].slot = NONE;
             self.len -= 1;
             self.overflow_len -= 1;
-            let t = self.time[k as usize];
+            let t = times.time(k);
             self.insert(k, t);
             k = n;
+        }
+    }
+}
+
+impl Calendar {
+    /// Renumbers the disks as [`super::state::Disks::permute`] does, keeping every
+    /// bucket's order (so that equal times still pop in the same order).
+    pub fn permute(&mut self, order: &[u32], inv: &[u32]) {
+        let map = |k: u32| if k == NONE { NONE } else { inv[k as usize] };
+        for h in &mut self.heads {
+            *h = map(*h);
+        }
+        self.overflow = map(self.overflow);
+        super::state::gather(&mut self.links, order);
+        for l in &mut self.links {
+            (l.next, l.prev) = (map(l.next), map(l.prev));
         }
     }
 }
@@ -238,11 +285,12 @@ mod tests {
         let mut cal = Calendar::new(n, 64, 0.01);
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
         let mut pending = vec![None; n];
+        let mut times = vec![f64::INFINITY; n];
         for (i, slot) in pending.iter_mut().enumerate() {
             // Times span 0..5, far beyond the 0.64 horizon: most start in overflow.
             let t = rng.random::<f64>() * 5.0;
             cal.insert(i as u32, t);
-            *slot = Some(t);
+            (*slot, times[i]) = (Some(t), t);
         }
         for i in (0..n).step_by(7) {
             cal.remove(i as u32);
@@ -250,7 +298,7 @@ mod tests {
         }
         let mut last = 0.0;
         let mut popped = 0;
-        while let Some((i, t)) = cal.pop() {
+        while let Some((i, t)) = cal.pop(&times[..]) {
             assert!(t >= last, "out of order: {t} after {last}");
             assert_eq!(pending[i as usize], Some(t));
             pending[i as usize] = None;
@@ -260,7 +308,7 @@ mod tests {
             if popped % 3 == 0 && t < 4.0 {
                 let t2 = t + rng.random::<f64>();
                 cal.insert(i, t2);
-                pending[i as usize] = Some(t2);
+                (pending[i as usize], times[i as usize]) = (Some(t2), t2);
             }
         }
         assert!(pending.iter().all(|p| p.is_none()));
@@ -270,11 +318,12 @@ mod tests {
     #[test]
     fn infinite_times_wait_in_overflow() {
         let mut cal = Calendar::new(2, 4, 1.0);
-        cal.insert(0, f64::INFINITY);
-        cal.insert(1, 0.5);
-        assert_eq!(cal.pop(), Some((1, 0.5)));
+        let times = [f64::INFINITY, 0.5];
+        cal.insert(0, times[0]);
+        cal.insert(1, times[1]);
+        assert_eq!(cal.pop(&times[..]), Some((1, 0.5)));
         assert_eq!(cal.len(), 1);
         cal.remove(0);
-        assert_eq!(cal.pop(), None);
+        assert_eq!(cal.pop(&times[..]), None);
     }
 }

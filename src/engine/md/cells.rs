@@ -1,8 +1,10 @@
-//! The neighbour grid: a periodic square lattice of cells, each a doubly linked list.
+//! The neighbour grid: a periodic square lattice of cells, each a singly linked list.
 //!
-//! Owns: which cell each disk is in and the per-cell membership lists. Cells are at
-//! least one diameter wide and at least three per side, so every disk that can touch
-//! disk i within its current cell stay is in the 3x3 block around i's cell.
+//! Owns: which cell each disk is in, the per-cell membership lists, and the order in
+//! which disks are renumbered ([`Grid::cell_order`]: row by row of cells). Cells are at least one diameter
+//! wide and at least three per side, so every disk that can touch disk i within its
+//! current cell stay is in the 3x3 block around i's cell. A cell holds about one disk,
+//! so removal walks its list from the head instead of keeping back links.
 
 /// Sentinel for "no disk" in the linked lists.
 pub const NONE: u32 = u32::MAX;
@@ -21,7 +23,16 @@ pub enum Dir {
     South = 3,
 }
 
-/// Periodic cell grid with O(1) insert, remove and move.
+/// A disk's cell (packed `y << 16 | x`) and the next disk of that cell's list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Member {
+    /// Packed cell coordinates.
+    pub cell: u32,
+    /// Next disk of the same cell, or [`NONE`].
+    pub next: u32,
+}
+
+/// Periodic cell grid with O(1) insert and move (removal walks one short list).
 #[derive(Debug, Clone)]
 pub struct Grid {
     /// Cells per side.
@@ -29,9 +40,7 @@ pub struct Grid {
     /// Cell side (sigma).
     pub side: f64,
     head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    cell_of: Vec<u32>,
+    members: Vec<Member>,
 }
 
 impl Grid {
@@ -44,9 +53,13 @@ impl Grid {
             per_side,
             side: box_side / per_side as f64,
             head: vec![NONE; cells],
-            next: vec![NONE; particles],
-            prev: vec![NONE; particles],
-            cell_of: vec![NONE; particles],
+            members: vec![
+                Member {
+                    cell: NONE,
+                    next: NONE
+                };
+                particles
+            ],
         }
     }
 
@@ -58,13 +71,15 @@ impl Grid {
         (cx, cy)
     }
 
-    /// Index of the cell at coordinates `(cx, cy)`.
+    /// Index of the cell at coordinates `(cx, cy)`, row by row. (Numbering strips of 8
+    /// rows column by column instead cost 7 % at N = 4000 and gained nothing measurable
+    /// at N = 256000.)
     #[inline]
     pub fn index(&self, cx: u32, cy: u32) -> u32 {
         cy * self.per_side + cx
     }
 
-    /// Coordinates of cell `c` (one division; the hot paths use [`Grid::xy`]).
+    /// Coordinates of cell `c` (divisions; the hot paths use [`Grid::xy`]).
     #[inline]
     pub fn coords(&self, c: u32) -> (u32, u32) {
         (c % self.per_side, c / self.per_side)
@@ -73,7 +88,7 @@ impl Grid {
     /// Coordinates of the cell disk `i` is in.
     #[inline]
     pub fn xy(&self, i: u32) -> (u32, u32) {
-        let p = self.cell_of[i as usize];
+        let p = self.members[i as usize].cell;
         (p & 0xffff, p >> 16)
     }
 
@@ -86,14 +101,14 @@ impl Grid {
     /// Disk after `i` in its cell's list, or [`NONE`].
     #[inline]
     pub fn next(&self, i: u32) -> u32 {
-        self.next[i as usize]
+        self.members[i as usize].next
     }
 
     /// The list heads and links, for tight scanning loops: `heads[c]` is the first disk
-    /// of cell `c`, `next[i]` the disk after `i`.
+    /// of cell `c`, `members[i].next` the disk after `i`.
     #[inline]
-    pub fn lists(&self) -> (&[u32], &[u32]) {
-        (&self.head, &self.next)
+    pub fn lists(&self) -> (&[u32], &[Member]) {
+        (&self.head, &self.members)
     }
 
     /// Puts disk `i` (currently in no cell) into cell `c`.
@@ -106,14 +121,11 @@ impl Grid {
     #[inline]
     pub fn insert_xy(&mut self, i: u32, x: u32, y: u32) {
         let c = self.index(x, y);
-        let h = self.head[c as usize];
-        self.next[i as usize] = h;
-        self.prev[i as usize] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = i;
-        }
+        self.members[i as usize] = Member {
+            cell: (y << 16) | x,
+            next: self.head[c as usize],
+        };
         self.head[c as usize] = i;
-        self.cell_of[i as usize] = (y << 16) | x;
     }
 
     /// Cell coordinate one step along `d` from `(cx, cy)`, wrapped, and whether the
@@ -145,14 +157,42 @@ impl Grid {
 
     #[inline]
     fn unlink(&mut self, i: u32, c: u32) {
-        let (p, n) = (self.prev[i as usize], self.next[i as usize]);
-        if p == NONE {
+        let n = self.members[i as usize].next;
+        let mut k = self.head[c as usize];
+        if k == i {
             self.head[c as usize] = n;
-        } else {
-            self.next[p as usize] = n;
+            return;
         }
-        if n != NONE {
-            self.prev[n as usize] = p;
+        while self.members[k as usize].next != i {
+            k = self.members[k as usize].next;
+        }
+        self.members[k as usize].next = n;
+    }
+
+    /// Every disk, cell by cell in index order (see [`Grid::index`]), each cell in list
+    /// order. Disks near in space come out near in this order.
+    pub fn cell_order(&self) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.members.len());
+        for &h in &self.head {
+            let mut k = h;
+            while k != NONE {
+                out.push(k);
+                k = self.members[k as usize].next;
+            }
+        }
+        out
+    }
+
+    /// Renumbers the disks as [`super::state::Disks::permute`] does, keeping every
+    /// list's order.
+    pub fn permute(&mut self, order: &[u32], inv: &[u32]) {
+        let map = |k: u32| if k == NONE { NONE } else { inv[k as usize] };
+        for h in &mut self.head {
+            *h = map(*h);
+        }
+        super::state::gather(&mut self.members, order);
+        for m in &mut self.members {
+            m.next = map(m.next);
         }
     }
 
@@ -185,14 +225,13 @@ impl Grid {
 
     #[inline]
     fn block_xy(&self, cx: u32, cy: u32) -> [u32; 9] {
-        let n = self.per_side;
         let (xl, xr) = (self.wrap(cx, -1), self.wrap(cx, 1));
-        let rows = [self.wrap(cy, -1) * n, cy * n, self.wrap(cy, 1) * n];
+        let rows = [self.wrap(cy, -1), cy, self.wrap(cy, 1)];
         let mut out = [0; 9];
-        for (k, r) in rows.into_iter().enumerate() {
-            out[3 * k] = r + xl;
-            out[3 * k + 1] = r + cx;
-            out[3 * k + 2] = r + xr;
+        for (k, y) in rows.into_iter().enumerate() {
+            out[3 * k] = self.index(xl, y);
+            out[3 * k + 1] = self.index(cx, y);
+            out[3 * k + 2] = self.index(xr, y);
         }
         out
     }
@@ -201,26 +240,29 @@ impl Grid {
     #[inline]
     pub fn new_face(&self, i: u32, d: Dir) -> [u32; 3] {
         let (cx, cy) = self.xy(i);
-        let n = self.per_side;
         match d {
             Dir::East | Dir::West => {
                 let x = self.wrap(cx, if d == Dir::East { 1 } else { -1 });
                 [
-                    self.wrap(cy, -1) * n + x,
-                    cy * n + x,
-                    self.wrap(cy, 1) * n + x,
+                    self.index(x, self.wrap(cy, -1)),
+                    self.index(x, cy),
+                    self.index(x, self.wrap(cy, 1)),
                 ]
             }
             Dir::North | Dir::South => {
-                let r = self.wrap(cy, if d == Dir::North { 1 } else { -1 }) * n;
-                [r + self.wrap(cx, -1), r + cx, r + self.wrap(cx, 1)]
+                let y = self.wrap(cy, if d == Dir::North { 1 } else { -1 });
+                [
+                    self.index(self.wrap(cx, -1), y),
+                    self.index(cx, y),
+                    self.index(self.wrap(cx, 1), y),
+                ]
             }
         }
     }
 
     /// Bytes held per disk and per cell (for the memory report).
     pub fn bytes(&self) -> usize {
-        4 * (self.head.len() + 3 * self.next.len())
+        4 * self.head.len() + size_of::<Member>() * self.members.len()
     }
 }
 
@@ -247,6 +289,53 @@ mod tests {
         assert_eq!(g.xy(3), (4, 0));
         assert!(!g.shift(3, Dir::North));
         assert_eq!(g.xy(3), (4, 1));
+    }
+
+    #[test]
+    fn numbering_is_a_bijection() {
+        for side in [3.0, 7.0, 8.0, 19.0, 40.0] {
+            let g = Grid::new(side, 1.0, 1);
+            let n = g.per_side;
+            let mut seen = vec![false; (n * n) as usize];
+            for y in 0..n {
+                for x in 0..n {
+                    let c = g.index(x, y);
+                    assert_eq!(g.coords(c), (x, y), "side {side}");
+                    assert!(!std::mem::replace(&mut seen[c as usize], true));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn renumbering_keeps_each_cell_list_in_order() {
+        let mut g = Grid::new(10.0, 2.0, 6);
+        for (i, c) in [(0, 7), (1, 3), (2, 7), (3, 0), (4, 3), (5, 7)] {
+            g.insert(i, c);
+        }
+        let order = g.cell_order();
+        let mut inv = vec![0; 6];
+        for (s, &o) in order.iter().enumerate() {
+            inv[o as usize] = s as u32;
+        }
+        let before: Vec<Vec<u32>> = (0..25).map(|c| list(&g, c)).collect();
+        g.permute(&order, &inv);
+        for (c, old) in before.iter().enumerate() {
+            let mapped: Vec<u32> = old.iter().map(|&k| inv[k as usize]).collect();
+            assert_eq!(list(&g, c as u32), mapped);
+        }
+        // Renumbered in cell order: each list is a run of consecutive slots.
+        assert_eq!(g.cell_order(), (0..6).collect::<Vec<u32>>());
+    }
+
+    fn list(g: &Grid, c: u32) -> Vec<u32> {
+        let mut out = vec![];
+        let mut k = g.first(c);
+        while k != NONE {
+            out.push(k);
+            k = g.next(k);
+        }
+        out
     }
 
     #[test]

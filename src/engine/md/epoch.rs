@@ -70,12 +70,13 @@ impl Md {
     /// Builds the snapshot due now and hands it to the observer.
     pub(super) fn snapshot(&mut self, obs: &mut impl Observer) -> Control {
         let l = self.p.box_side;
-        for (i, k) in self.disks.kin.iter().enumerate() {
-            let r = k.at(self.now);
-            self.pos_out[i] = glam::DVec2::new(wrap_into(r.x, l), wrap_into(r.y, l));
-            self.vel_out[i] = k.v;
+        for (h, &id) in self.disks.hot.iter().zip(&self.disks.id) {
+            let r = h.k.at(self.now);
+            self.pos_out[id as usize] = glam::DVec2::new(wrap_into(r.x, l), wrap_into(r.y, l));
+            self.vel_out[id as usize] = h.k.v;
         }
-        self.ke = self.disks.kinetic_energy();
+        // In stable-id order, as `Disks::kinetic_energy` sums.
+        self.ke = 0.5 * self.vel_out.iter().map(|v| v.length_squared()).sum::<f64>();
         self.check_overlaps();
         let k = self.plan.next;
         let tau = self.plan.tau(k);
@@ -109,6 +110,7 @@ impl Md {
         if t_scaled < self.p.knobs.rescale_below || self.now > 1e4 * self.mft {
             self.rebuild(1.0 / t_scaled.sqrt());
         }
+        self.renumber_if_due();
     }
 
     /// Epoch rebuild: advance all to `now`, multiply velocities by `k`, restart the
@@ -118,8 +120,8 @@ impl Md {
         for i in 0..self.disks.len() {
             self.disks.advance(i, now);
             let d = &mut self.disks;
-            d.kin[i].t = 0.0;
-            d.kin[i].v *= k;
+            d.hot[i].k.t = 0.0;
+            d.hot[i].k.v *= k;
             d.last_coll[i] = (d.last_coll[i] - now) / k;
             d.burst_start[i] = (d.burst_start[i] - now) / k;
         }
@@ -135,9 +137,32 @@ impl Md {
         } else {
             self.cal.reset(width);
         }
-        for i in 0..self.disks.len() {
-            self.predict(i);
+        for s in self.disks.slots_by_id() {
+            self.predict(s as usize);
         }
+    }
+
+    /// Renumbers the disks' slots in cell order (see [`super::cells::Grid::cell_order`])
+    /// when `renumber_every` tau have passed since the last time. Changes no event.
+    pub(super) fn renumber_if_due(&mut self) {
+        let n = self.disks.len() as u64;
+        let every = (self.p.knobs.renumber_every * n as f64) as u64;
+        if self.p.knobs.renumber_every > 0.0 && self.collisions >= self.renumbered_at + every {
+            self.renumber();
+        }
+    }
+
+    /// Renumbers the disks' slots in cell order now.
+    pub(super) fn renumber(&mut self) {
+        let order = self.grid.cell_order();
+        let mut inv = vec![0; order.len()];
+        for (s, &o) in order.iter().enumerate() {
+            inv[o as usize] = s as u32;
+        }
+        self.disks.permute(&order, &inv);
+        self.grid.permute(&order, &inv);
+        self.cal.permute(&order, &inv);
+        self.renumbered_at = self.collisions;
     }
 
     /// Bucket count and width for the current temperature: about one event per bucket,
@@ -155,12 +180,12 @@ impl Md {
     fn check_overlaps(&mut self) {
         let tol = self.p.knobs.overlap_tolerance;
         for i in 0..self.disks.len() {
-            let ri = self.disks.kin[i].at(self.now);
+            let ri = self.disks.kin(i).at(self.now);
             for c in self.grid.block_of(i as u32) {
                 let mut k = self.grid.first(c);
                 while k != super::cells::NONE {
                     if (k as usize) > i {
-                        let d = self.image(self.disks.kin[k as usize].at(self.now) - ri);
+                        let d = self.image(self.disks.kin(k as usize).at(self.now) - ri);
                         let depth = 1.0 - d.length();
                         if depth > tol {
                             self.overlaps += 1;

@@ -18,10 +18,12 @@ impl Md {
         self.counts.crossings += 1;
         let now = self.now;
         self.disks.advance(i, now);
-        let d = self.disks.cross_dir[i];
+        // The disk has not moved off its line since `schedule`: the same inputs give
+        // the same side.
+        let d = self.exit(i).1;
         if self.grid.shift(i as u32, d) {
             let l = self.p.box_side;
-            let r = &mut self.disks.kin[i].r;
+            let r = &mut self.disks.hot[i].k.r;
             match d {
                 Dir::East => r.x -= l,
                 Dir::West => r.x += l,
@@ -53,12 +55,12 @@ impl Md {
             self.predict(i);
             return None;
         }
-        let j = self.disks.cand_partner[i] as usize;
+        let j = self.disks.hot[i].cand_partner as usize;
         let now = self.now;
         self.cal.remove(j as u32);
         self.disks.advance(i, now);
         self.disks.advance(j, now);
-        let (ki, kj) = (self.disks.kin[i], self.disks.kin[j]);
+        let (ki, kj) = (self.disks.hot[i].k, self.disks.hot[j].k);
         let s = self.image(ki.r - kj.r).normalize();
         let number = self.collisions + 1;
         let alpha = self.restitution_for(i, j, number);
@@ -66,8 +68,8 @@ impl Md {
             obs.on_collision(&self.record(i, j, s, alpha, number));
         }
         let o = collide(ki.v, kj.v, s, alpha);
-        self.disks.kin[i].v = o.vi;
-        self.disks.kin[j].v = o.vj;
+        self.disks.hot[i].k.v = o.vi;
+        self.disks.hot[j].k.v = o.vj;
         self.ke -= o.loss;
         self.collisions = number;
         for p in [i, j] {
@@ -83,10 +85,10 @@ impl Md {
         let n = self.disks.len() as f64;
         let v0s = (2.0 * self.ke / n).sqrt();
         CollisionRecord {
-            i: i as u32,
-            j: j as u32,
-            ci: self.disks.kin[i].v / v0s,
-            cj: self.disks.kin[j].v / v0s,
+            i: self.disks.id[i],
+            j: self.disks.id[j],
+            ci: self.disks.hot[i].k.v / v0s,
+            cj: self.disks.hot[j].k.v / v0s,
             v0: v0s * self.scale,
             sigma_hat: s,
             time: self.time(),
@@ -125,7 +127,7 @@ impl Md {
             d.burst_count[p] += 1;
             if d.burst_count[p] >= limit {
                 return Some(Collapse {
-                    disk: p as u32,
+                    disk: d.id[p],
                     collisions: d.burst_count[p],
                     window_mft: self.p.knobs.collapse_window,
                     tau: self.tau(),
@@ -147,8 +149,8 @@ impl Md {
     }
 
     fn forget(&mut self, i: usize) {
-        self.disks.cand_time[i] = f64::INFINITY;
-        self.disks.cand_partner[i] = NONE;
+        let h = &mut self.disks.hot[i];
+        (h.cand_time, h.cand_partner) = (f64::INFINITY, NONE);
     }
 
     /// Lowers disk `i`'s candidate to the earliest contact with any disk of `cells`.
@@ -157,45 +159,50 @@ impl Md {
     fn scan(&mut self, i: usize, cells: &[u32]) {
         let now = self.now;
         let (l, half) = (self.p.box_side, self.half);
-        let kin = &self.disks.kin[..];
-        let (heads, next) = self.grid.lists();
-        let ki = kin[i];
-        let (mut best, mut partner) = (self.disks.cand_time[i], self.disks.cand_partner[i]);
-        let found = partner;
+        let hot = &self.disks.hot[..];
+        let (heads, members) = self.grid.lists();
+        let hi = hot[i];
+        let ki = hi.k;
+        let (mut best, mut partner) = (hi.cand_time, hi.cand_partner);
         for &c in cells {
             let mut k = heads[c as usize];
             while k != NONE {
-                let kk = &kin[k as usize];
+                let kk = &hot[k as usize].k;
                 let d = kk.r + kk.v * (now - kk.t) - ki.r;
                 let dr = DVec2::new(min_image(d.x, l, half), min_image(d.y, l, half));
                 let t = now + contact_time(dr, kk.v - ki.v);
                 if t < best && k as usize != i {
                     (best, partner) = (t, k);
                 }
-                k = next[k as usize];
+                k = members[k as usize].next;
             }
         }
-        if partner != found || best < self.disks.cand_time[i] {
-            self.disks.cand_time[i] = best;
-            self.disks.cand_partner[i] = partner;
-            self.disks.cand_count[i] = self.disks.count[partner as usize];
+        if partner != hi.cand_partner || best < hi.cand_time {
+            let count = self.disks.count[partner as usize];
+            let h = &mut self.disks.hot[i];
+            (h.cand_time, h.cand_partner, h.cand_count) = (best, partner, count);
+        }
+    }
+
+    /// Time to disk `i`'s exit from its cell (from its stored position) and the side.
+    #[inline]
+    fn exit(&self, i: usize) -> (f64, Dir) {
+        let k = self.disks.kin(i);
+        let (cx, cy) = self.grid.xy(i as u32);
+        let l = self.grid.side;
+        let (tx, east) = exit_time(k.r.x, k.v.x, cx as f64 * l, (cx + 1) as f64 * l);
+        let (ty, north) = exit_time(k.r.y, k.v.y, cy as f64 * l, (cy + 1) as f64 * l);
+        if tx <= ty {
+            (tx, if east { Dir::East } else { Dir::West })
+        } else {
+            (ty, if north { Dir::North } else { Dir::South })
         }
     }
 
     /// Finds disk `i`'s cell exit and puts its next event into the calendar.
     fn schedule(&mut self, i: usize) {
-        let k = self.disks.kin[i];
-        let (cx, cy) = self.grid.xy(i as u32);
-        let l = self.grid.side;
-        let (tx, east) = exit_time(k.r.x, k.v.x, cx as f64 * l, (cx + 1) as f64 * l);
-        let (ty, north) = exit_time(k.r.y, k.v.y, cy as f64 * l, (cy + 1) as f64 * l);
-        let (dt, dir) = if tx <= ty {
-            (tx, if east { Dir::East } else { Dir::West })
-        } else {
-            (ty, if north { Dir::North } else { Dir::South })
-        };
-        self.disks.cross_time[i] = self.now + dt;
-        self.disks.cross_dir[i] = dir;
+        let dt = self.exit(i).0;
+        self.disks.hot[i].cross_time = self.now + dt;
         let t = self.disks.next_event(i).0;
         self.cal.insert(i as u32, t);
     }

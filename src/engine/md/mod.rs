@@ -17,6 +17,10 @@
 //!    cooled enough, rescales all velocities exactly (hard-disk dynamics is scale
 //!    invariant) and re-bases its clock, keeping real time and energy in two factors.
 //!
+//! Every `renumber_every` tau (at a snapshot) the disks' memory slots are renumbered
+//! in cell order, so that neighbours in space are neighbours in memory; nothing of the
+//! dynamics depends on the slots (lists keep their order, sums run in stable-id order).
+//!
 //! Positions are false positions (each disk carries its local time); times are epoch
 //! times that restart at 0 at every rescale, so they stay small.
 
@@ -59,6 +63,8 @@ pub struct Md {
     /// Mean free time (epoch units), measured over the last snapshot interval.
     mft: f64,
     collisions: u64,
+    /// Collision count at the last renumbering of the slots.
+    renumbered_at: u64,
     warmup_collisions: u64,
     counts: EventCounts,
     tc_elastic: u64,
@@ -105,6 +111,7 @@ impl Md {
             ke,
             mft: 1.0 / (2.0 * p.density() * (std::f64::consts::PI * t_s).sqrt()),
             collisions: 0,
+            renumbered_at: 0,
             warmup_collisions: (p.warmup_tau * n as f64).round() as u64,
             counts: EventCounts::default(),
             tc_elastic: 0,
@@ -114,6 +121,7 @@ impl Md {
             pos_out: vec![DVec2::ZERO; n],
             vel_out: vec![DVec2::ZERO; n],
         };
+        md.renumber();
         md.rebuild(1.0);
         md
     }
@@ -125,7 +133,7 @@ impl Md {
             return self.report(out);
         }
         loop {
-            let Some((i, t)) = self.cal.pop() else {
+            let Some((i, t)) = self.cal.pop(&self.disks) else {
                 return self.report(Outcome::Stalled);
             };
             self.now = t;
@@ -209,6 +217,11 @@ impl Md {
             overlaps: self.overlaps,
             bytes_per_disk: self.bytes() as f64 / n,
         }
+    }
+
+    /// Memory of the engine's per-disk state, calendar and grid, per disk.
+    pub fn bytes_per_disk(&self) -> f64 {
+        self.bytes() as f64 / self.disks.len() as f64
     }
 
     fn bytes(&self) -> usize {

@@ -23,6 +23,9 @@ pub struct MdKnobs {
     pub rescale_below: f64,
     /// Overlaps deeper than this (sigma) at a snapshot are reported. Default: 1e-9.
     pub overlap_tolerance: f64,
+    /// Tau between renumberings of the disks' memory slots in cell order (at the next
+    /// snapshot); 0 renumbers only at the start. Changes speed only. Default: 2.
+    pub renumber_every: f64,
 }
 
 impl Default for MdKnobs {
@@ -34,6 +37,7 @@ impl Default for MdKnobs {
             collapse_window: 1e-6,
             rescale_below: 0.25,
             overlap_tolerance: 1e-9,
+            renumber_every: 2.0,
         }
     }
 }
