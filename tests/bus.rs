@@ -164,12 +164,26 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
     let l = finish(live, Duration::from_secs(30));
     assert!(l.status.success(), "{}", String::from_utf8_lossy(&l.stderr));
     crate::procs::analyze_file(&file, &rec_out);
-    // The live analyzer published its summary on the analysis plane, and the recorder,
-    // subscribed to gran/**, recorded it (analysis keys are never analyzed as data).
-    let keys: Vec<String> = read_all(&file).into_iter().map(|m| m.key).collect();
+    // The live analyzer published its summary and field maps on the analysis plane, and
+    // the recorder, subscribed to gran/**, recorded them on JSON channels (analysis keys
+    // are never analyzed as data: `read` leaves them out, `read_any` names their kind).
+    use gran_node::record::json::JsonKind;
+    let f = std::fs::File::open(&file).expect("recording");
+    let json: Vec<(String, JsonKind)> = gran_node::record::read_any(std::io::BufReader::new(f))
+        .map(|m| m.expect("readable"))
+        .filter_map(|(m, k)| Some((m.key, k?)))
+        .collect();
+    for (key, kind) in [
+        ("gran/analysis/demo/md/summary", JsonKind::Analysis),
+        ("gran/analysis/demo/md/0/map/density", JsonKind::Image),
+        ("gran/analysis/demo/md/0/map/vorticity", JsonKind::Image),
+    ] {
+        assert!(json.contains(&(key.to_string(), kind)), "{key}: {json:?}");
+    }
     assert!(
-        keys.iter().any(|k| k == "gran/analysis/demo/md/summary"),
-        "{keys:?}"
+        read_all(&file)
+            .iter()
+            .all(|m| !m.key.starts_with("gran/analysis/demo/md/summary"))
     );
     for f in [
         "summary.json",
@@ -180,9 +194,11 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
         "p_phi.csv",
         "fig1_energy.svg",
         "fig6_g_contact.svg",
+        "maps/run-0-density.png",
+        "maps/run-0-vorticity.gif",
     ] {
-        let a = std::fs::read_to_string(live_out.join("demo/md").join(f)).expect("live output");
-        let b = std::fs::read_to_string(rec_out.join("demo/md").join(f)).expect("recording output");
+        let a = std::fs::read(live_out.join("demo/md").join(f)).expect("live output");
+        let b = std::fs::read(rec_out.join("demo/md").join(f)).expect("recording output");
         assert_eq!(a, b, "{f} differs between live and recorded analysis");
     }
 }

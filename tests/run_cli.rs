@@ -74,6 +74,38 @@ fn a_small_suite_runs_end_to_end_and_reports_theory() {
     ] {
         assert!(html.contains(want), "index.html lacks {want}");
     }
+    // The field strips of run 0 of each scene, then the page in a real browser: every
+    // image loads, no console error, no wider than a 1280 px window.
+    for scene in ["small-hcs/md", "small-dsmc-hcs/dsmc"] {
+        let want = format!("analysis/{scene}/maps/run-0-density.png");
+        assert!(html.contains(&want), "index.html lacks {want}");
+    }
+    let shot = crate::util::repo("target/test-artefacts/report.png");
+    let b = std::process::Command::new("python3")
+        .arg(crate::util::repo("tests/python/browser_report.py"))
+        .arg(out.join("index.html"))
+        .arg(&shot)
+        .output()
+        .expect("python3 (.ci/run installs chromium, chromium-driver and selenium)");
+    assert!(
+        b.status.success(),
+        "browser: {}{}",
+        String::from_utf8_lossy(&b.stdout),
+        String::from_utf8_lossy(&b.stderr)
+    );
+    // The analyzer's field maps were recorded on JSON channels Foxglove reads: every
+    // JSON message validates against its channel's schema (Python mcap + jsonschema).
+    let f = std::process::Command::new("python3")
+        .arg(crate::util::repo("tests/python/foxglove_channels.py"))
+        .arg(out.join("recording.mcap"))
+        .output()
+        .expect("python3");
+    assert!(
+        f.status.success(),
+        "foxglove channels: {}{}",
+        String::from_utf8_lossy(&f.stdout),
+        String::from_utf8_lossy(&f.stderr)
+    );
     // The overlay figure labels each curve with its engine and the scene's density
     // (for DSMC, not its simulated particles per area).
     let svg = std::fs::read_to_string(out.join("analysis/figures/fig1_energy.svg")).expect("svg");

@@ -2,14 +2,15 @@
 //!
 //! Owns: the estimators ([`fields`] per snapshot, [`collisions`] per Delta tau
 //! interval), per-run accumulation ([`run`]), grouping by scene and engine
-//! ([`Analyzer`]), run-averaged tables ([`table`]) and the derived numbers ([`derived`],
-//! [`summary`]). Must not touch: transport or files; it sees decoded messages only, so
+//! ([`Analyzer`]), run-averaged tables ([`table`]), the derived numbers ([`derived`],
+//! [`summary`]) and the field maps of each snapshot ([`maps`]). Must not touch: transport or files; it sees decoded messages only, so
 //! that the live path and the recording path run the same code. Which messages count,
 //! and which copy of a run stands for it, is the [`crate::protocol::ledger`]'s.
 
 pub mod collisions;
 pub mod derived;
 pub mod fields;
+pub mod maps;
 pub mod run;
 pub mod stats;
 pub mod summary;

@@ -12,7 +12,8 @@
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::CellStats;
-use super::fields::{SnapshotStats, snapshot_stats};
+use super::fields::{GRID, SnapshotStats, snapshot_stats};
+use super::maps::{FieldMap, fine_side};
 use crate::protocol::ledger::{Bounds, Tally};
 use crate::protocol::meta::SceneMeta;
 use crate::protocol::stream::Audit;
@@ -72,6 +73,41 @@ pub struct RunAnalysis {
     pub last_sent_ns: u64,
     /// The run's engine went away before its run end (live analysis only).
     pub lost: bool,
+    /// Density and flow maps per snapshot index: on the 30 x 30 grid from every
+    /// snapshot, and on the fine grid (about one lambda_H per cell) from full ones.
+    pub maps: Maps,
+}
+
+/// A run's field maps, by snapshot index. Fine maps are kept at every `stride`-th
+/// snapshot from the first; when more than [`Maps::MAX_FINE`] are held, the stride
+/// doubles and those off it are dropped (evenly spaced, bounded: a strip shows seven).
+#[derive(Debug, Default)]
+pub struct Maps {
+    /// 30 x 30, from full snapshots and cell sums alike.
+    pub coarse: BTreeMap<i64, FieldMap>,
+    /// About one lambda_H per cell, from full snapshots only.
+    pub fine: BTreeMap<i64, FieldMap>,
+    /// Index of the first fine map, and the spacing of those kept.
+    fine_grid: Option<(i64, i64)>,
+}
+
+impl Maps {
+    /// Most fine maps held per run.
+    pub const MAX_FINE: usize = 2 * crate::analysis::maps::STRIP_PANELS;
+
+    fn add_fine(&mut self, index: i64, m: FieldMap) {
+        let (first, stride) = *self.fine_grid.get_or_insert((index, 1));
+        if (index - first).rem_euclid(stride) != 0 {
+            return;
+        }
+        self.fine.insert(index, m);
+        if self.fine.len() > Self::MAX_FINE {
+            let stride = stride.saturating_mul(2);
+            self.fine_grid = Some((first, stride));
+            self.fine
+                .retain(|&k, _| (k - first).rem_euclid(stride) == 0);
+        }
+    }
 }
 
 impl RunAnalysis {
@@ -145,7 +181,17 @@ impl RunAnalysis {
             Body::Snapshot(s) if self.start.is_none() => self.pending.push((*h, s.clone())),
             Body::Snapshot(s) => self.snapshot(h, s),
             Body::Cells(c) => {
-                let stats = blob::decode_cells(&c.sums).stats(c.velocity_scale);
+                let sums = blob::decode_cells(&c.sums);
+                let stats = sums.stats(c.velocity_scale);
+                if let Some(st) = &self.start {
+                    let l = st.box_side;
+                    let n = self
+                        .meta
+                        .density()
+                        .unwrap_or(sums.count.iter().sum::<f64>() / (l * l));
+                    let m = FieldMap::of_cells(h.tau, &sums, (l, n));
+                    self.maps.coarse.entry(c.index).or_insert(m);
+                }
                 self.insert(h.tau, c.index, c.time, c.collisions, stats);
             }
             Body::CollisionBatch(c) => {
@@ -176,6 +222,11 @@ impl RunAnalysis {
             return;
         }
         let stats = snapshot_stats(&pos, &vel, l, s.velocity_scale);
+        let n = self.meta.density().unwrap_or(pos.len() as f64 / (l * l));
+        let fine = FieldMap::of_particles(h.tau, &pos, &vel, (l, n), fine_side(l, n));
+        self.maps.add_fine(s.index, fine);
+        let coarse = FieldMap::of_particles(h.tau, &pos, &vel, (l, n), GRID);
+        self.maps.coarse.insert(s.index, coarse);
         self.insert(h.tau, s.index, s.time, s.collisions, stats);
     }
 
@@ -260,5 +311,23 @@ impl Tally for RunAnalysis {
     }
     fn set_lost(&mut self) {
         self.lost = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fine_maps_are_thinned_evenly_and_stay_bounded() {
+        let mut m = Maps::default();
+        for k in 0..100 {
+            let map = FieldMap::of_particles(k as f64, &[], &[], (10.0, 0.05), 30);
+            m.add_fine(k, map);
+            assert!(m.fine.len() <= Maps::MAX_FINE);
+        }
+        let idx: Vec<i64> = m.fine.keys().copied().collect();
+        // 100 snapshots: stride 8 from 0 (13 maps; stride 4 would hold 25 > 14).
+        assert_eq!(idx, (0..100).step_by(8).collect::<Vec<i64>>());
     }
 }

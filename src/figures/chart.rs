@@ -95,7 +95,8 @@ fn palette(k: usize) -> RGBColor {
     C[k % C.len()]
 }
 
-fn register_font() {
+/// Registers the bundled font under "sans-serif" (once).
+pub fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // The bundled font is a valid TrueType file; a failure here is a build defect.

@@ -20,6 +20,7 @@
 //! | `fig9_phi_mean` | Fig. 9 | <phi> / pi per window |
 
 pub mod chart;
+pub mod maps;
 
 /// The file stems of the figures, in the paper's order (those of [`SPECS`]).
 pub const STEMS: [&str; 10] = {

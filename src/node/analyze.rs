@@ -41,10 +41,18 @@ pub struct AnalyzeArgs {
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     every: Option<f64>,
     /// Output folder: DIR/<scene>/<engine>/{timeseries.csv, collisional.csv, summary.json,
-    /// runs.csv, p_b.csv, p_phi.csv, fig*.svg, fig*.png}; overlays of all groups in
+    /// runs.csv, p_b.csv, p_phi.csv, fig*.svg, fig*.png, maps/}; overlays of all groups in
     /// DIR/figures/.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Write the animated field maps (maps/run-K-*.gif) of every run, not only run 0.
+    #[arg(long)]
+    all_animations: bool,
+    /// Live: also serve the field maps and per-run scalars to the Foxglove app over the
+    /// Foxglove WebSocket protocol on HOST:PORT (default 127.0.0.1:8765).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = super::foxglove_live::DEFAULT_ADDR)]
+    pub foxglove: Option<String>,
 }
 
 /// Runs the analysis of recordings, or live.
@@ -54,7 +62,7 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         recordings(&a.input)?
     };
-    super::outputs::write_all(&an.ledger, &a.out, true)?;
+    super::outputs::write_all(&an.ledger, &a.out, true, a.all_animations)?;
     let clean = verdict(&an);
     match damage {
         Some(d) => Err(anyhow::anyhow!(d)),
@@ -85,11 +93,28 @@ struct Live<'a> {
     written: Instant,
     /// A snapshot arrived since the last status lines, a second or more ago.
     pending_status: bool,
+    maps: super::live_maps::LiveMaps,
+    foxglove: Option<super::foxglove_live::FoxgloveLive>,
 }
 
 impl Live<'_> {
+    /// Publishes the maps that are newer than those published.
+    fn publish_maps(&mut self, ledger: &Ledger<RunAnalysis>) {
+        for m in self.maps.fresh(ledger, now_ns()) {
+            if let Some(f) = &mut self.foxglove {
+                f.map(&m.key, &m.json);
+            }
+            if let Err(err) = crate::bus::put_result(&self.session, &m.key, m.json) {
+                eprintln!("gran-node analyze: publishing {}: {err}", m.key);
+            }
+        }
+        if let Some(f) = &mut self.foxglove {
+            f.scalars(ledger);
+        }
+    }
+
     fn write(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
-        super::outputs::write_all(ledger, &self.a.out, false)?;
+        super::outputs::write_all(ledger, &self.a.out, false, self.a.all_animations)?;
         self.written = Instant::now();
         Ok(())
     }
@@ -108,6 +133,7 @@ impl Handler for Live<'_> {
 
     fn ended(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
         publish_summaries(&self.session, ledger);
+        self.publish_maps(ledger);
         self.write(ledger)
     }
 
@@ -127,6 +153,7 @@ impl Handler for Live<'_> {
     fn tick(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
         if std::mem::take(&mut self.pending_status) {
             status_lines(ledger);
+            self.publish_maps(ledger);
         }
         if self
             .a
@@ -156,10 +183,22 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
         shown: Instant::now(),
         written: Instant::now(),
         pending_status: false,
+        maps: Default::default(),
+        foxglove: a
+            .foxglove
+            .as_deref()
+            .map(super::foxglove_live::FoxgloveLive::start)
+            .transpose()?,
     };
     let ledger = drive(&session, &o, &mut live, &|| stop.requested())?;
     crate::bus::close(&session);
     Ok(Analyzer { ledger })
+}
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {

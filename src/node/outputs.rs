@@ -18,13 +18,20 @@ use std::path::Path;
 
 /// Writes every group's files under `out/<scene>/<engine>/`, the overlay figures of
 /// all groups under `out/figures/`, and the verdict on every copy of every run in
-/// `out/verdicts.json`; `announce` prints a line per group.
-pub fn write_all(ledger: &Ledger<RunAnalysis>, out: &Path, announce: bool) -> anyhow::Result<()> {
+/// `out/verdicts.json`; `announce` prints a line per group. The field maps go to
+/// `maps/` of each group (animations of run 0, or of all runs with `all_gifs`).
+pub fn write_all(
+    ledger: &Ledger<RunAnalysis>,
+    out: &Path,
+    announce: bool,
+    all_gifs: bool,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let v = out.join("verdicts.json");
     std::fs::write(&v, serde_json::to_string_pretty(&ledger.json())? + "\n")
         .with_context(|| format!("writing {}", v.display()))?;
     let mut tables = Vec::new();
+    let mut zeros = Vec::new();
     for ((scene, engine), runs) in groups(ledger) {
         let dir = under(out, &[&scene, &engine])?;
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -41,6 +48,10 @@ pub fn write_all(ledger: &Ledger<RunAnalysis>, out: &Path, announce: bool) -> an
         std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;
         crate::figures::draw(&dir, &[(&t, &s)])?;
+        super::map_files::write_group(&dir, &scene, &engine, &runs, all_gifs)?;
+        if let Some(r) = super::map_files::run_zero(&runs) {
+            zeros.push((scene.clone(), engine.clone(), r));
+        }
         if announce {
             println!("{scene}/{engine}: {} runs -> {}", runs.len(), dir.display());
         }
@@ -50,6 +61,7 @@ pub fn write_all(ledger: &Ledger<RunAnalysis>, out: &Path, announce: bool) -> an
         let all: Vec<_> = tables.iter().map(|(t, s)| (t, s)).collect();
         crate::figures::draw(&out.join("figures"), &all)?;
     }
+    super::map_files::write_overlay(out, &zeros)?;
     Ok(())
 }
 

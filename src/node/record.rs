@@ -16,6 +16,7 @@ use crate::protocol::ledger::Ledger;
 use crate::protocol::stream::Audit;
 use crate::protocol::{self, Body, Header};
 use crate::record::Recorder;
+use crate::record::json::{JsonKind, is_json_object};
 use anyhow::Context;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -82,6 +83,18 @@ impl Handler for Rec<'_> {
             }
             return Ok(());
         }
+        if let Some(kind) = JsonKind::of_key(key) {
+            if is_json_object(bytes) {
+                let r = self.rec.write_json(key, kind, bytes, now_ns());
+                return self.named(r);
+            }
+            // Kept, on a wire channel (as every key was before), and named.
+            eprintln!(
+                "gran-node record: {key}: an analysis result that is not a JSON object \
+                 ({} bytes); recorded as an opaque message",
+                bytes.len()
+            );
+        }
         let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
         let r = self.rec.write(key, bytes, now_ns(), publish);
         self.named(r)
@@ -103,7 +116,8 @@ impl Handler for Rec<'_> {
             Body::Snapshot(snap) => match self.scalars.add(rk, h, snap) {
                 Some(json) => {
                     let topic = crate::record::scalars::topic(rk);
-                    let r = self.rec.write_json(&topic, &json, now_ns());
+                    let kind = crate::record::json::JsonKind::Scalars;
+                    let r = self.rec.write_json(&topic, kind, json.as_bytes(), now_ns());
                     self.named(r)
                 }
                 None => Ok(()),

@@ -188,7 +188,7 @@ pub fn write(dir: &Path, scenes: &[Scene], wall: f64, failures: &[String]) -> an
         "<!doctype html><meta charset=\"utf-8\"><title>gran-node run</title>\
          <style>body{font-family:sans-serif;max-width:70em;margin:auto}\
          table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 8px}\
-         img{width:32em}</style><h1>gran-node run</h1>\n",
+         img{width:32em}img.strip{width:100%;max-width:68em}</style><h1>gran-node run</h1>\n",
     );
     let _ = writeln!(
         out,
@@ -230,6 +230,30 @@ pub fn write(dir: &Path, scenes: &[Scene], wall: f64, failures: &[String]) -> an
     for f in crate::figures::STEMS {
         let _ = writeln!(out, "<img src=\"{figs}/{f}.svg\" alt=\"{f}\">");
     }
+    fields(&mut out, dir, scenes);
     let p = dir.join("index.html");
     std::fs::write(&p, out).with_context(|| format!("writing {}", p.display()))
+}
+
+/// The field strips of run 0 of each scene that has them, and links to the animations.
+fn fields(out: &mut String, dir: &Path, scenes: &[Scene]) {
+    let mut any = false;
+    for s in scenes {
+        let maps = format!("analysis/{}/{}/maps", s.name, s.engine.as_str());
+        if !dir.join(&maps).join("run-0-density.png").is_file() {
+            continue;
+        }
+        if !any {
+            out.push_str("<h2>Fields</h2>\n");
+            any = true;
+        }
+        let _ = writeln!(out, "<h3>{} ({})</h3>", html(&s.name), s.engine);
+        for f in ["density", "vorticity"] {
+            let _ = writeln!(
+                out,
+                "<p><img class=\"strip\" src=\"{maps}/run-0-{f}.png\" alt=\"{f}, run 0\"> \
+                 <a href=\"{maps}/run-0-{f}.gif\">animation</a></p>"
+            );
+        }
+    }
 }

@@ -34,6 +34,11 @@ pub struct RunArgs {
     /// MD runs at once (default: one per core).
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
+    /// Serve the live analysis to the Foxglove app on HOST:PORT (the analyzer's
+    /// `--foxglove`; default 127.0.0.1:8765).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = super::foxglove_live::DEFAULT_ADDR)]
+    foxglove: Option<String>,
 }
 
 /// One engine run to start.
@@ -148,8 +153,18 @@ fn suite(
         &logs.join("record.log"),
         false,
     )?;
+    let fox: Vec<&str> = a
+        .foxglove
+        .iter()
+        .flat_map(|f| ["--foxglove", f.as_str()])
+        .collect();
     let an = kids.start(
-        &[&["analyze", "--out", path(&analysis)?][..], &listen[..]].concat(),
+        &[
+            &["analyze", "--out", path(&analysis)?][..],
+            &listen[..],
+            &fox[..],
+        ]
+        .concat(),
         &logs.join("analyze.log"),
         false,
     )?;

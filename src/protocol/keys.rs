@@ -10,6 +10,7 @@
 //! | `gran/ack/<scene>/<engine>/<run>/<role>/<id>` | empty: "run end received" | recorder | the engine (closes only after its `--wait-for` roles acked) |
 //! | `gran/analysis/<scene>/<engine>/<what>` | analysis results | analyzer | recorder (never re-ingested as data) |
 //! | `gran/analysis/<scene>/<engine>/<run>/ack/<id>` | empty: the analyzer's "run end received" | analyzer | the engine |
+//! | `gran/analysis/<scene>/<engine>/<run>/map/<field>` | JSON `foxglove.CompressedImage` (PNG) | analyzer | recorder (a JSON channel) |
 //!
 //! Ids are single key chunks: non-empty printable ASCII without `/ * $ ? #` or spaces,
 //! and never `.` or `..` (ids become folder names under an analysis's `--out`).
@@ -28,6 +29,8 @@ pub const ALL_DATA: &str = "gran/data/**";
 pub const ALL_META: &str = "gran/meta/**";
 /// Every liveliness token.
 pub const ALL_ALIVE: &str = "gran/alive/**";
+/// What every analysis key starts with.
+pub const ANALYSIS_PREFIX: &str = "gran/analysis/";
 
 /// A validated key chunk.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -123,6 +126,14 @@ impl RunKey {
         } else {
             format!("gran/ack/{s}/{e}/{r}/{role}/{id}")
         }
+    }
+
+    /// Key of this run's newest field map `field` (`density`, `vorticity`).
+    pub fn map(&self, field: &Id) -> String {
+        format!(
+            "gran/analysis/{}/{}/{}/map/{field}",
+            self.scene, self.engine, self.run
+        )
     }
 
     /// Key expressions matching every acknowledgement of this run.

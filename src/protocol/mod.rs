@@ -25,6 +25,7 @@
 pub mod blob;
 pub mod body;
 pub mod cells;
+pub mod foxglove;
 pub mod keys;
 pub mod ledger;
 pub mod meta;

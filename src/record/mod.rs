@@ -7,10 +7,12 @@
 //! bit-exactly. Generic over `Write + Seek` / `Read`, so tests need no disk.
 //! Must not touch: transport; the nodes feed it.
 
+pub mod json;
 pub mod recover;
 pub mod scalars;
 
 use crate::protocol::PROTOCOL_VERSION;
+use json::JsonKind;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::{BTreeMap, HashMap};
@@ -46,7 +48,7 @@ pub enum RecordError {
 pub struct Recorder<W: Write + Seek> {
     writer: Writer<W>,
     schema: u16,
-    json_schema: u16,
+    json_schemas: HashMap<JsonKind, u16>,
     channels: HashMap<String, u16>,
     sequence: HashMap<u16, u32>,
     /// Messages written.
@@ -66,8 +68,6 @@ impl<W: Write + Seek> Recorder<W> {
             .create(w)?;
         let about = "gran-node wire messages: 44-byte header then body; see README, Wire format";
         let schema = writer.add_schema(SCHEMA_NAME, ENCODING, about.as_bytes())?;
-        let json_schema =
-            writer.add_schema("gran-node.scalars", "jsonschema", SCALARS_SCHEMA.as_bytes())?;
         let mut metadata = meta.clone();
         metadata.insert("wire_format".into(), PROTOCOL_VERSION.to_string());
         metadata.insert("software".into(), env!("CARGO_PKG_VERSION").into());
@@ -78,7 +78,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(Self {
             writer,
             schema,
-            json_schema,
+            json_schemas: HashMap::new(),
             channels: HashMap::new(),
             sequence: HashMap::new(),
             messages: 0,
@@ -95,27 +95,29 @@ impl<W: Write + Seek> Recorder<W> {
         log_time: u64,
         publish_time: u64,
     ) -> Result<(), RecordError> {
-        self.put(key, false, payload, log_time, publish_time)?;
+        self.put(key, None, payload, log_time, publish_time)?;
         self.messages += 1;
         self.bytes += payload.len() as u64;
         Ok(())
     }
 
-    /// Appends a JSON companion message (see [`scalars`]) on `topic`.
+    /// Appends a JSON message of `kind` (see [`json`]) on `topic`.
     pub fn write_json(
         &mut self,
         topic: &str,
-        json: &str,
+        kind: JsonKind,
+        json: &[u8],
         log_time: u64,
     ) -> Result<(), RecordError> {
-        self.put(topic, true, json.as_bytes(), log_time, log_time)
+        self.put(topic, Some(kind), json, log_time, log_time)
     }
 
-    /// Writes on the channel of `topic`, creating it (wire or JSON) on first use.
+    /// Writes on the channel of `topic`, creating it (wire, or JSON of `json`) on first
+    /// use.
     fn put(
         &mut self,
         topic: &str,
-        json: bool,
+        json: Option<JsonKind>,
         data: &[u8],
         log_time: u64,
         publish_time: u64,
@@ -124,8 +126,8 @@ impl<W: Write + Seek> Recorder<W> {
             Some(&c) => c,
             None => {
                 let (schema, encoding) = match json {
-                    false => (self.schema, ENCODING),
-                    true => (self.json_schema, scalars::JSON),
+                    None => (self.schema, ENCODING),
+                    Some(kind) => (self.json_schema(kind)?, scalars::JSON),
                 };
                 let c = self
                     .writer
@@ -143,6 +145,18 @@ impl<W: Write + Seek> Recorder<W> {
         };
         *seq = seq.wrapping_add(1);
         Ok(self.writer.write_to_known_channel(&header, data)?)
+    }
+
+    /// The schema id of JSON channels of `kind`, added on first use.
+    fn json_schema(&mut self, kind: JsonKind) -> Result<u16, RecordError> {
+        if let Some(&id) = self.json_schemas.get(&kind) {
+            return Ok(id);
+        }
+        let id =
+            self.writer
+                .add_schema(kind.schema_name(), "jsonschema", kind.schema().as_bytes())?;
+        self.json_schemas.insert(kind, id);
+        Ok(id)
     }
 
     /// Adds a metadata record (e.g. a run's scene, when its start message arrives).
@@ -168,9 +182,6 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(self.writer.into_inner())
     }
 }
-
-/// JSON schema of the scalar channels.
-const SCALARS_SCHEMA: &str = r#"{"type":"object","properties":{"tau":{"type":"number"},"time":{"type":"number"},"collisions":{"type":"integer"},"temperature":{"type":"number"},"a2":{"type":"number"},"elastic":{"type":"boolean"}}}"#;
 
 /// One recorded message.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,35 +215,56 @@ pub fn check_magic<R: Read>(mut r: R) -> Result<(), RecordError> {
 /// skipped). Stops with an error at the first damaged record (a truncated file yields
 /// every complete chunk, then the error).
 pub fn read<R: Read>(r: R) -> impl Iterator<Item = Result<Recorded, RecordError>> {
-    let mut checked = std::collections::HashSet::new();
+    read_any(r).filter_map(|m| match m {
+        Ok((m, None)) => Some(Ok(m)),
+        Ok((_, Some(_))) => None,
+        Err(e) => Some(Err(e)),
+    })
+}
+
+/// Every message of a recording, wire and JSON alike: a JSON one comes with its kind.
+pub fn read_any<R: Read>(
+    r: R,
+) -> impl Iterator<Item = Result<(Recorded, Option<JsonKind>), RecordError>> {
+    let mut checked = HashMap::new();
     // No record may declare more than a wire message and its framing: a corrupt length
     // is an error, never an allocation of what it declares.
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_record_length_limit(crate::protocol::MAX_MESSAGE + RECORD_FRAMING);
-    mcap::io::MessageReader::new_with_options(r, options).filter_map(move |m| {
-        let m = match m {
-            Ok(m) => m,
-            Err(e) => return Some(Err(e.into())),
-        };
-        if m.channel.message_encoding == scalars::JSON {
-            return None;
-        }
-        if checked.insert(m.channel.id) {
-            if let Err(e) = check_channel(&m.channel) {
-                return Some(Err(e));
+    mcap::io::MessageReader::new_with_options(r, options).map(move |m| {
+        let m = m?;
+        let kind = match checked.get(&m.channel.id) {
+            Some(&k) => k,
+            None => {
+                let k = check_channel(&m.channel)?;
+                checked.insert(m.channel.id, k);
+                k
             }
-        }
-        Some(Ok(Recorded {
+        };
+        let rec = Recorded {
             key: m.channel.topic.clone(),
             data: m.data.into_owned(),
             log_time: m.log_time,
             publish_time: m.publish_time,
-        }))
+        };
+        Ok((rec, kind))
     })
 }
 
+/// A JSON channel of a known kind, or a wire channel of this version (`None`); anything
+/// else is refused.
+fn check_channel(c: &mcap::Channel<'_>) -> Result<Option<JsonKind>, RecordError> {
+    if c.message_encoding == scalars::JSON {
+        let name = c.schema.as_ref().map_or("", |s| s.name.as_str());
+        return JsonKind::named(name).map(Some).ok_or_else(|| {
+            RecordError::Foreign(format!("channel {} has JSON schema {name:?}", c.topic))
+        });
+    }
+    check_wire_channel(c).map(|()| None)
+}
+
 /// Refuses channels that are not gran-node wire messages of this version.
-fn check_channel(c: &mcap::Channel<'_>) -> Result<(), RecordError> {
+fn check_wire_channel(c: &mcap::Channel<'_>) -> Result<(), RecordError> {
     if c.message_encoding != ENCODING {
         return Err(RecordError::Foreign(format!(
             "channel {} has message encoding {:?}",

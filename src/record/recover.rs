@@ -4,7 +4,7 @@
 //! messages (counts, tau range, completeness from the wire audit) and the rewrite of
 //! every readable message into a complete file.
 
-use super::{RecordError, Recorded, Recorder, read};
+use super::{RecordError, Recorded, Recorder, read, read_any};
 use crate::protocol::ledger::{Ledger, Tally};
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Header};
@@ -90,9 +90,10 @@ pub fn recover<R: Read, W: Write + Seek>(
         &BTreeMap::from([("recovered".into(), "true".into())]),
     )?;
     let mut damage = None;
-    for m in read(input) {
+    for m in read_any(input) {
         match m {
-            Ok(m) => out.write(&m.key, &m.data, m.log_time, m.publish_time)?,
+            Ok((m, None)) => out.write(&m.key, &m.data, m.log_time, m.publish_time)?,
+            Ok((m, Some(kind))) => out.write_json(&m.key, kind, &m.data, m.log_time)?,
             Err(RecordError::Mcap(e)) => {
                 damage = Some(e.to_string());
                 break;
@@ -136,5 +137,34 @@ mod tests {
         let again = info(Cursor::new(out.into_inner())).expect("info");
         assert_eq!(again.messages, saved);
         assert!(again.damage.is_none());
+    }
+
+    #[test]
+    fn recover_keeps_the_json_channels_with_their_schemas() {
+        use super::super::json::JsonKind;
+        let mut r = Recorder::new(Cursor::new(Vec::new()), &BTreeMap::new()).expect("new");
+        r.write("gran/data/a/md/0/status", b"wire", 1, 1)
+            .expect("wire");
+        let image = br#"{"timestamp":{"sec":1,"nsec":2},"frame_id":"a/md/0","data":"iVBORw==","format":"png"}"#;
+        let key = "gran/analysis/a/md/0/map/density";
+        r.write_json(key, JsonKind::Image, image, 3).expect("image");
+        r.write_json("scalars/a/md/0", JsonKind::Scalars, br#"{"tau":1.0}"#, 4)
+            .expect("scalars");
+        let full = r.finish().expect("finish").into_inner();
+        let mut out = Cursor::new(Vec::new());
+        let (saved, damage) = recover(Cursor::new(full), &mut out).expect("recover");
+        assert_eq!((saved, damage), (1, None));
+        let got: Vec<(String, Option<JsonKind>)> = read_any(Cursor::new(out.into_inner()))
+            .map(|m| m.expect("message"))
+            .map(|(m, k)| (m.key, k))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                ("gran/data/a/md/0/status".to_string(), None),
+                (key.to_string(), Some(JsonKind::Image)),
+                ("scalars/a/md/0".to_string(), Some(JsonKind::Scalars)),
+            ]
+        );
     }
 }
