@@ -67,6 +67,13 @@ pub enum Command {
     Info(node::files::InfoArgs),
     /// Save every readable message of a recording whose recorder was killed.
     Recover(node::files::RecoverArgs),
+    /// Export a recording's particle data as H5MD or extended XYZ (OVITO, ASE, h5py).
+    ///
+    /// Every full snapshot of the chosen runs becomes a frame (positions, real
+    /// velocities, T and a2); reduced snapshots (cell sums only) are skipped and counted.
+    /// With --scene and --run, --out is the file; otherwise a folder with one file per
+    /// run. An output that is the input is refused (exit 2).
+    Export(node::export::ExportArgs),
 }
 
 /// Entry point of the binary.
@@ -84,6 +91,7 @@ pub fn main() -> ExitCode {
         Command::Replay(a) => node::replay::main(&a),
         Command::Info(a) => node::files::info(&a),
         Command::Recover(a) => node::files::recover(&a),
+        Command::Export(a) => node::export::main(&a),
     };
     match result {
         Ok(code) => code,

@@ -30,6 +30,7 @@ pub mod bus;
 pub mod cli;
 pub mod config;
 pub mod engine;
+pub mod export;
 pub mod figures;
 pub mod node;
 pub mod protocol;

@@ -10,6 +10,7 @@ mod cli;
 mod config_files;
 mod dsmc_physics;
 mod engine_faults;
+mod export;
 mod foxglove;
 mod golden;
 mod harden;

@@ -12,6 +12,7 @@ mod bench_sweep;
 mod children;
 pub mod dsmc;
 pub mod engine_args;
+pub mod export;
 pub mod files;
 mod foxglove_live;
 mod live_maps;

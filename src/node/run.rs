@@ -194,7 +194,7 @@ fn suite(
 }
 
 /// Runs whose used copy the analyzer found incomplete (`analysis/verdicts.json`).
-fn incomplete_runs(analysis: &Path) -> Vec<(String, String)> {
+pub(super) fn incomplete_runs(analysis: &Path) -> Vec<(String, String)> {
     let Ok(text) = std::fs::read_to_string(analysis.join("verdicts.json")) else {
         return vec![];
     };
@@ -212,7 +212,7 @@ fn incomplete_runs(analysis: &Path) -> Vec<(String, String)> {
 }
 
 /// One line per failed or incomplete run, and for listeners that failed.
-fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: bool) -> Vec<String> {
+pub(super) fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: bool) -> Vec<String> {
     let mut out: Vec<String> = fates
         .iter()
         .filter_map(|(run, f)| match f {
@@ -237,7 +237,7 @@ fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: boo
 }
 
 /// The exit code of the rules in the module doc.
-fn exit_code(interrupted: bool, fates: &Fates, failures: &[String]) -> u8 {
+pub(super) fn exit_code(interrupted: bool, fates: &Fates, failures: &[String]) -> u8 {
     if interrupted {
         130
     } else if !failures.is_empty() {
@@ -264,7 +264,7 @@ fn path(p: &Path) -> anyhow::Result<&str> {
         .with_context(|| format!("{} is not UTF-8", p.display()))
 }
 
-fn wait_port(port: u16) -> anyhow::Result<()> {
+pub(super) fn wait_port(port: u16) -> anyhow::Result<()> {
     let end = Instant::now() + Duration::from_secs(10);
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         if Instant::now() > end {

@@ -39,6 +39,7 @@ def main(path):
                 n = f_[6]
                 arr = np.frombuffer(blob(data, body + SNAPSHOT.size), "<f8").reshape(4, n)
                 out["snapshot"] = {"seq": seq, "tau": tau, "index": f_[0], "particles": n,
+                                   "vscale": f_[4],
                                    "x0": arr[0, 0], "y_last": arr[1, -1], "vx17": arr[2, 17],
                                    "vy_last": arr[3, -1]}
             if kind == 3 and "batch" not in out:

@@ -1,0 +1,228 @@
+//! Export of a recording's particle data to the field's own formats.
+//!
+//! Owns: turning the full snapshots of a recording into frames — parts joined in particle
+//! order (each part placed at its `first`), velocities in real units (the stored scale
+//! applied), T and a2 of each frame — filtered by scene, run and tau, with every message
+//! checked against its run start; and the writers ([`h5md`], [`extxyz`]). Reduced
+//! snapshots (per-cell sums only) have no particles and are counted as skipped.
+
+pub mod extxyz;
+pub mod h5md;
+
+use crate::analysis::fields::snapshot_stats;
+use crate::protocol::keys::RunKey;
+use crate::protocol::ledger::Bounds;
+use crate::protocol::{Body, Kind, RunStart, Snapshot, blob, decode};
+use crate::record::{RecordError, read};
+use glam::DVec2;
+use std::collections::{BTreeMap, HashMap};
+use std::io::Read;
+
+/// Most snapshots of one run being joined at once (an engine sends a snapshot's parts
+/// together; an older unfinished one is dropped and counted).
+const OPEN: usize = 2;
+
+/// One exported frame: a whole full snapshot, in particle-id order, real units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Snapshot index.
+    pub index: i64,
+    /// Tau.
+    pub tau: f64,
+    /// Real time.
+    pub time: f64,
+    /// Binary collisions so far (the frame's step).
+    pub collisions: u64,
+    /// Positions in the box.
+    pub pos: Vec<DVec2>,
+    /// Real velocities.
+    pub vel: Vec<DVec2>,
+    /// Temperature <v^2>/2.
+    pub temperature: f64,
+    /// Kurtosis a2.
+    pub a2: f64,
+}
+
+/// Which frames to export.
+#[derive(Debug, Clone, Default)]
+pub struct Filter {
+    /// Only this scene.
+    pub scene: Option<String>,
+    /// Only this run.
+    pub run: Option<u32>,
+    /// Only tau in [a, b].
+    pub tau: Option<(f64, f64)>,
+}
+
+impl Filter {
+    fn run(&self, rk: &RunKey) -> bool {
+        self.scene.as_deref().is_none_or(|s| rk.scene.as_str() == s)
+            && self.run.is_none_or(|r| rk.run == r)
+    }
+
+    fn tau(&self, tau: f64) -> bool {
+        self.tau.is_none_or(|(a, b)| tau >= a && tau <= b)
+    }
+}
+
+/// What an export read and skipped.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Frames handed to the writer.
+    pub frames: u64,
+    /// Reduced-only snapshots (cell sums, no full dump of the same index) of selected
+    /// runs, skipped.
+    pub reduced: u64,
+    /// Messages refused: undecodable, or not agreeing with their run start.
+    pub refused: u64,
+    /// Snapshots left unfinished (parts missing).
+    pub unfinished: u64,
+    /// Messages of a second copy of a run (another producer), left out.
+    pub other_copies: u64,
+}
+
+/// A snapshot being joined.
+struct Partial {
+    pos: Vec<DVec2>,
+    vel: Vec<DVec2>,
+    filled: usize,
+    /// Part numbers received (a repeated part is ignored).
+    parts: std::collections::HashSet<u32>,
+}
+
+/// Per run copy: its start, the producer it came from, the snapshots being joined.
+struct Run {
+    start: RunStart,
+    producer: u64,
+    open: BTreeMap<i64, Partial>,
+    /// Indices with cell sums, and with a whole full dump.
+    cells: std::collections::BTreeSet<i64>,
+    full: std::collections::BTreeSet<i64>,
+}
+
+/// Reads every message of `r` and hands each whole full snapshot of a selected run to
+/// `out` with its run key and run start, in recording order.
+pub fn frames<R: Read>(
+    r: R,
+    filter: &Filter,
+    mut out: impl FnMut(&RunKey, &RunStart, Frame) -> anyhow::Result<()>,
+) -> anyhow::Result<Tally> {
+    let mut runs: HashMap<RunKey, Run> = HashMap::new();
+    let mut t = Tally::default();
+    for m in read(r) {
+        let m = match m {
+            Ok(m) => m,
+            Err(RecordError::Mcap(e)) => anyhow::bail!("the recording is damaged: {e}"),
+            Err(e) => return Err(e.into()),
+        };
+        let Some((rk, kind)) = RunKey::parse_data(&m.key) else {
+            continue;
+        };
+        if !filter.run(&rk) || !matches!(kind, Kind::RunStart | Kind::Snapshot | Kind::Cells) {
+            continue;
+        }
+        let Ok((h, body)) = decode(&m.data) else {
+            t.refused += 1;
+            continue;
+        };
+        match body {
+            Body::RunStart(s) => match runs.get(&rk) {
+                Some(r) if r.producer != h.producer => t.other_copies += 1,
+                Some(_) => {}
+                None => {
+                    let run = Run {
+                        start: s,
+                        producer: h.producer,
+                        open: BTreeMap::new(),
+                        cells: Default::default(),
+                        full: Default::default(),
+                    };
+                    runs.insert(rk, run);
+                }
+            },
+            Body::Cells(c) if filter.tau(h.tau) => {
+                let ok = |r: &&mut Run| r.producer == h.producer;
+                if let Some(run) = runs.get_mut(&rk).filter(ok) {
+                    if Bounds::of(&run.start)
+                        .check(&Body::Cells(c.clone()))
+                        .is_ok()
+                    {
+                        run.cells.insert(c.index);
+                    }
+                }
+            }
+            Body::Snapshot(s) if filter.tau(h.tau) => {
+                let Some(run) = runs.get_mut(&rk) else {
+                    t.refused += 1;
+                    continue;
+                };
+                if run.producer != h.producer {
+                    t.other_copies += 1;
+                    continue;
+                }
+                if Bounds::of(&run.start)
+                    .check(&Body::Snapshot(s.clone()))
+                    .is_err()
+                {
+                    t.refused += 1;
+                    continue;
+                }
+                if let Some(f) = join(run, &s, h.tau, &mut t) {
+                    run.full.insert(f.index);
+                    out(&rk, &run.start, f)?;
+                    t.frames += 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    for r in runs.values() {
+        t.unfinished += r.open.len() as u64;
+        t.reduced += r.cells.difference(&r.full).count() as u64;
+    }
+    Ok(t)
+}
+
+/// Adds one part; the whole frame once every particle of the snapshot has arrived.
+fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
+    let n = run.start.particles as usize;
+    let (pos, vel) = blob::decode_snapshot(&s.data);
+    let first = s.first as usize;
+    if first.checked_add(pos.len()).is_none_or(|end| end > n) {
+        t.refused += 1;
+        return None;
+    }
+    if !run.open.contains_key(&s.index) && run.open.len() >= OPEN {
+        run.open.pop_first();
+        t.unfinished += 1;
+    }
+    let p = run.open.entry(s.index).or_insert_with(|| Partial {
+        pos: vec![DVec2::ZERO; n],
+        vel: vec![DVec2::ZERO; n],
+        filled: 0,
+        parts: Default::default(),
+    });
+    if !p.parts.insert(s.part) {
+        return None;
+    }
+    p.pos[first..first + pos.len()].copy_from_slice(&pos);
+    for (k, v) in vel.iter().enumerate() {
+        p.vel[first + k] = *v * s.velocity_scale;
+    }
+    p.filled += pos.len();
+    if p.filled < n {
+        return None;
+    }
+    let p = run.open.remove(&s.index)?;
+    let st = snapshot_stats(&p.pos, &p.vel, run.start.box_side, 1.0);
+    Some(Frame {
+        index: s.index,
+        tau,
+        time: s.time,
+        collisions: s.collisions,
+        pos: p.pos,
+        vel: p.vel,
+        temperature: st.temperature,
+        a2: st.a2,
+    })
+}

@@ -1,0 +1,178 @@
+//! `gran-node export`: H5MD and extended XYZ read back by h5py and ASE, and the rules
+//! (one file per run, reduced snapshots skipped and counted, tau ranges, an output that
+//! is the input refused).
+
+use crate::procs::bin;
+use crate::util::{params, repo};
+use gran_node::engine::Control;
+use gran_node::engine::md::Md;
+use gran_node::protocol::keys::{Id, RunKey};
+use gran_node::protocol::stream::{RunStream, Sink};
+use gran_node::protocol::{Kind, RunStart};
+use gran_node::record::Recorder;
+
+fn export(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    bin().arg("export").args(args).output().expect("export")
+}
+
+#[test]
+fn h5md_and_extxyz_read_back_in_h5py_and_ase_with_the_recorded_values() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let demo = repo("recordings/demo.mcap");
+    let (h5, xyz) = (dir.path().join("demo.h5"), dir.path().join("demo.xyz"));
+    for (format, out) in [("h5md", &h5), ("extxyz", &xyz)] {
+        let o = export(&[
+            demo.as_os_str(),
+            "--format".as_ref(),
+            format.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--scene".as_ref(),
+            "demo".as_ref(),
+            "--run".as_ref(),
+            "0".as_ref(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let check = std::process::Command::new("python3")
+        .arg(repo("tests/python/check_export.py"))
+        .args([demo.as_os_str(), h5.as_os_str(), xyz.as_os_str()])
+        .output()
+        .expect("python3 (.ci/run installs h5py and ase)");
+    assert!(
+        check.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&check.stdout),
+        String::from_utf8_lossy(&check.stderr)
+    );
+}
+
+/// Writes every message of a stream into a recording.
+struct ToFile<'a>(&'a mut Recorder<std::io::BufWriter<std::fs::File>>, RunKey);
+
+impl Sink for ToFile<'_> {
+    fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control {
+        self.0
+            .write(&self.1.data(kind), &message, 1, 1)
+            .expect("write");
+        Control::Continue
+    }
+}
+
+/// A real MD run (N = 400, tau 0 to 6, a snapshot per tau) recorded with full dumps
+/// only at even snapshot indices: the odd ones are reduced (cell sums only).
+fn mixed_recording(path: &std::path::Path) {
+    let start = RunStart {
+        scene: "mix".into(),
+        engine: "md".into(),
+        run: 0,
+        seed: 3,
+        particles: 400,
+        box_side: (400.0f64 / 0.05).sqrt(),
+        restitution: 0.9,
+        snapshot_every: 1.0,
+        collision_window: 1.0,
+        record_probability: 1.0,
+        software: env!("CARGO_PKG_VERSION").into(),
+        meta_json: "{}".into(),
+    };
+    let f = std::io::BufWriter::new(std::fs::File::create(path).expect("file"));
+    let mut rec = Recorder::new(f, &Default::default()).expect("recorder");
+    let rk = RunKey {
+        scene: Id::new("scene", "mix").expect("id"),
+        engine: Id::new("engine", "md").expect("id"),
+        run: 0,
+    };
+    let mut stream = RunStream::new(ToFile(&mut rec, rk), &start, 7)
+        .expect("start")
+        .with_full_every(2);
+    let r = Md::new(params(400, 0.05, 0.9, 2.0, 6.0, 1.0, 3))
+        .expect("md")
+        .run(&mut stream);
+    stream
+        .finish(0, r.events.collisions, 0.0, "")
+        .expect("finish");
+    rec.finish().expect("finish");
+}
+
+#[test]
+fn reduced_snapshots_are_skipped_and_counted_and_runs_get_their_own_files() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("mix.mcap");
+    mixed_recording(&file);
+    // Snapshots at tau = -2 ... 6 (indices -2 ... 6): full at even indices (5), reduced
+    // at odd ones (4). Without --scene/--run, --out is a folder of one file per run.
+    let out = dir.path().join("exported");
+    let o = export(&[
+        file.as_os_str(),
+        "--format".as_ref(),
+        "extxyz".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("5 frames of 1 runs") && err.contains("skipped 4 reduced"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(out.join("mix-md-run-0.xyz")).expect("per-run file");
+    assert_eq!(text.matches("Lattice=").count(), 5);
+    // A tau range keeps the frames inside it: tau 0, 2, 4.
+    let one = dir.path().join("one.xyz");
+    let o = export(&[
+        file.as_os_str(),
+        "--format".as_ref(),
+        "extxyz".as_ref(),
+        "--out".as_ref(),
+        one.as_os_str(),
+        "--scene".as_ref(),
+        "mix".as_ref(),
+        "--run".as_ref(),
+        "0".as_ref(),
+        "--tau".as_ref(),
+        "0:4".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&one).expect("one file");
+    let taus: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.split("tau=").nth(1))
+        .map(|t| t.split(' ').next().unwrap_or(""))
+        .collect();
+    assert_eq!(taus, ["0.0", "2.0", "4.0"]);
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("in.mcap");
+    std::fs::copy(repo("recordings/demo.mcap"), &file).expect("copy");
+    let before = std::fs::read(&file).expect("read");
+    let o = export(&[
+        file.as_os_str(),
+        "--format".as_ref(),
+        "extxyz".as_ref(),
+        "--out".as_ref(),
+        file.as_os_str(),
+        "--scene".as_ref(),
+        "demo".as_ref(),
+        "--run".as_ref(),
+        "0".as_ref(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("refusing to overwrite the recording being read")
+    );
+    assert_eq!(
+        std::fs::read(&file).expect("read"),
+        before,
+        "the input must be untouched"
+    );
+}
