@@ -74,6 +74,15 @@ pub enum Command {
     /// With --scene and --run, --out is the file; otherwise a folder with one file per
     /// run. An output that is the input is refused (exit 2).
     Export(node::export::ExportArgs),
+    /// Run a suite on a Slurm cluster: job arrays, with the bus spanning the nodes.
+    ///
+    /// On the submitting host, starts the router (on --listen, an address the compute
+    /// nodes reach, and on loopback), the recorder and the live analyzer; writes one batch
+    /// script per scene (DIR/slurm/<scene>.sbatch, an array over its runs), submits them,
+    /// follows every task through scontrol, resubmits failed ones (--retries), and leaves
+    /// the recording, analysis, logs and index.html as `run` does. --dry-run only writes
+    /// the scripts and prints the commands.
+    Submit(node::submit::SubmitArgs),
 }
 
 /// Entry point of the binary.
@@ -92,6 +101,7 @@ pub fn main() -> ExitCode {
         Command::Info(a) => node::files::info(&a),
         Command::Recover(a) => node::files::recover(&a),
         Command::Export(a) => node::export::main(&a),
+        Command::Submit(a) => node::submit::main(&a),
     };
     match result {
         Ok(code) => code,

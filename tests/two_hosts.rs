@@ -13,15 +13,17 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// Two namespaces and a veth pair, removed on drop.
-struct Hosts {
-    a: String,
-    b: String,
+pub struct Hosts {
+    /// Host A's namespace (10.77.0.1).
+    pub a: String,
+    /// Host B's namespace (10.77.0.2).
+    pub b: String,
 }
 
 impl Hosts {
     /// Host A has 10.77.0.1, host B 10.77.0.2, on a /30 link of their own; `test`
     /// tells apart the pairs of tests running at once.
-    fn new(test: u32) -> Self {
+    pub fn new(test: u32) -> Self {
         let tag = std::process::id() % 100_000;
         let (a, b) = (format!("gn-a-{tag}-{test}"), format!("gn-b-{tag}-{test}"));
         let (va, vb) = (format!("gva{tag}x{test}"), format!("gvb{tag}x{test}"));

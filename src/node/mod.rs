@@ -26,6 +26,7 @@ mod report;
 pub mod router;
 pub mod run;
 mod signal;
+pub mod submit;
 pub mod sweep;
 
 use crate::config::{self, ConfigError, EngineKind, Scene};

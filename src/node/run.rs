@@ -212,7 +212,11 @@ pub(super) fn incomplete_runs(analysis: &Path) -> Vec<(String, String)> {
 }
 
 /// One line per failed or incomplete run, and for listeners that failed.
-pub(super) fn failure_lines(fates: &Fates, incomplete: &[(String, String)], helpers_ok: bool) -> Vec<String> {
+pub(super) fn failure_lines(
+    fates: &Fates,
+    incomplete: &[(String, String)],
+    helpers_ok: bool,
+) -> Vec<String> {
     let mut out: Vec<String> = fates
         .iter()
         .filter_map(|(run, f)| match f {
