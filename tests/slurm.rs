@@ -499,3 +499,77 @@ fn ctrl_c_cancels_the_jobs_and_keeps_the_recording() {
             .is_ok_and(|m| m.len() > 0)
     );
 }
+
+/// TLS: the certificates and configs `nodes/zenoh/make-certs.sh` makes; the router's
+/// access rules let each role in with its own login. The summary is `run`'s.
+#[test]
+fn a_suite_through_slurm_over_tls_gives_the_summary_of_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let made = Command::new("sh")
+        .arg(repo("nodes/zenoh/make-certs.sh"))
+        .arg("certs")
+        .current_dir(dir.path())
+        .output()
+        .expect("sh");
+    assert!(
+        made.status.success(),
+        "make-certs.sh: {}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let certs = dir.path().join("certs");
+    let c = Cluster::start();
+    let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
+    let ep = format!("tls/localhost:{}", free_port());
+    let o = submit(
+        &c,
+        &[
+            "nodes/demo.toml",
+            "--out",
+            sub.to_str().expect("utf-8"),
+            "--listen",
+            &ep,
+            "--tls",
+            certs.to_str().expect("utf-8"),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let script = std::fs::read_to_string(sub.join("slurm/demo.sbatch")).expect("script");
+    assert!(script.contains("engine-tls.json5"), "{script}");
+    // Plain TCP with --tls, or TLS without it, is refused before anything starts.
+    for (listen, tls) in [("tcp/127.0.0.1:1", true), ("tls/localhost:1", false)] {
+        let mut args = vec![
+            "submit",
+            "nodes/demo.toml",
+            "--out",
+            "x",
+            "--listen",
+            listen,
+            "--dry-run",
+        ];
+        if tls {
+            args.extend(["--tls", certs.to_str().expect("utf-8")]);
+        }
+        assert_eq!(
+            bin().args(&args).output().expect("submit").status.code(),
+            Some(2),
+            "{listen}"
+        );
+    }
+    let r = bin()
+        .args([
+            "run",
+            "nodes/demo.toml",
+            "--out",
+            local.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("run");
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let f = |d: &Path| std::fs::read(d.join("analysis/demo/md/summary.json")).expect("summary");
+    assert_eq!(
+        f(&sub),
+        f(&local),
+        "summary.json over TLS differs from run's"
+    );
+}

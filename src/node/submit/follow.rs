@@ -32,47 +32,54 @@ fn text(p: &Path) -> anyhow::Result<&str> {
 
 /// Starts the router and the two listeners (with no `--runs`: a killed attempt's lost
 /// engine must not count as its run's end; `submit` stops them itself); their child ids.
-fn listeners(a: &SubmitArgs, kids: &mut Children) -> anyhow::Result<[u32; 3]> {
+fn listeners(a: &SubmitArgs, kids: &mut Children, tls: Option<&Path>) -> anyhow::Result<[u32; 3]> {
     let logs = a.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let port = std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port();
-    let local = format!("tcp/127.0.0.1:{port}");
-    let mut args = vec![
-        "router",
-        "--listen",
-        a.listen.as_str(),
-        "--listen",
-        local.as_str(),
-    ];
-    if let Some(c) = &a.router_config {
-        args.extend(["--config", text(c)?]);
-    }
-    let router = kids.start(&args, &logs.join("router.log"), false)?;
+    // With TLS the loopback listener is TLS too, dialled by a name in the certificate.
+    let proto = if tls.is_some() { "tls" } else { "tcp" };
+    let (bind, local) = (
+        format!("{proto}/127.0.0.1:{port}"),
+        format!("{proto}/localhost:{port}"),
+    );
+    let start = |kids: &mut Children, mut args: Vec<String>, role: &str, log: &str| {
+        if let Some(d) = tls {
+            args.push("--config".into());
+            args.push(
+                d.join(format!("{role}-tls.json5"))
+                    .to_string_lossy()
+                    .into_owned(),
+            );
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        kids.start(&args, &logs.join(log), false)
+    };
+    let owned = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<String>>();
+    let router = owned(&["router", "--listen", &a.listen, "--listen", &bind]);
+    let router = start(kids, router, "router", "router.log")?;
     wait_port(port)?;
-    let listen = ["--connect", local.as_str()];
     let file = a.out.join("recording.mcap");
-    let rec = kids.start(
-        &[&["record", "-o", text(&file)?][..], &listen].concat(),
-        &logs.join("record.log"),
-        false,
-    )?;
+    let rec = owned(&["record", "-o", text(&file)?, "--connect", &local]);
+    let rec = start(kids, rec, "recorder", "record.log")?;
     let analysis = a.out.join("analysis");
-    let an = kids.start(
-        &[&["analyze", "--out", text(&analysis)?][..], &listen].concat(),
-        &logs.join("analyze.log"),
-        false,
-    )?;
+    let an = owned(&["analyze", "--out", text(&analysis)?, "--connect", &local]);
+    let an = start(kids, an, "analyzer", "analyze.log")?;
     Ok([router, rec, an])
 }
 
 /// Runs the submission; see the module doc.
-pub fn run(a: &SubmitArgs, scenes: &[Scene], scripts: &[PathBuf]) -> anyhow::Result<ExitCode> {
+pub fn run(
+    a: &SubmitArgs,
+    scenes: &[Scene],
+    scripts: &[PathBuf],
+    tls: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
     let started = Instant::now();
     let mut kids = Children::default();
-    let [router, rec, an] = listeners(a, &mut kids)?;
+    let [router, rec, an] = listeners(a, &mut kids, tls)?;
     let mut runs = Vec::new();
     for (k, (s, p)) in scenes.iter().zip(scripts).enumerate() {
         let id = slurm::sbatch(p, None)?;

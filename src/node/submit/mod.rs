@@ -42,12 +42,10 @@ pub struct SubmitArgs {
     /// Resubmissions of a failed task.
     #[arg(long, value_name = "N", default_value_t = 1)]
     retries: u32,
-    /// A Zenoh config for the router (e.g. nodes/zenoh/router-tls.json5).
-    #[arg(long, value_name = "ZENOH_JSON5")]
-    router_config: Option<PathBuf>,
-    /// A Zenoh config for the engines in the tasks (e.g. nodes/zenoh/engine-tls.json5).
-    #[arg(long, value_name = "ZENOH_JSON5")]
-    engine_config: Option<PathBuf>,
+    /// TLS: the folder `nodes/zenoh/make-certs.sh DIR HOST...` wrote (its router,
+    /// recorder, analyzer and engine configs are used; --listen must then be tls/).
+    #[arg(long, value_name = "DIR")]
+    tls: Option<PathBuf>,
     /// Write the scripts and print the commands; start and submit nothing.
     #[arg(long)]
     dry_run: bool,
@@ -96,19 +94,16 @@ pub fn main(a: &SubmitArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("creating {}", slurm_dir.display()))?;
     let slurm_dir = std::fs::canonicalize(&slurm_dir)?;
     let binary = std::env::current_exe().context("locating the gran-node binary")?;
-    let config = a
-        .engine_config
-        .as_deref()
-        .map(std::fs::canonicalize)
-        .transpose()
-        .context("resolving --engine-config")?;
+    let tls = tls_dir(a)?;
+    let engine_config = tls.as_ref().map(|d| d.join("engine-tls.json5"));
+    let config = engine_config.as_deref();
     let common = script::Common {
         binary: &binary,
         endpoint: &a.listen,
         slurm_dir: &slurm_dir,
         dsmc_cpus: a.dsmc_cpus,
         sbatch_args: &a.sbatch_args,
-        config: config.as_deref(),
+        config,
     };
     let mut scripts = Vec::new();
     for s in &scenes {
@@ -126,5 +121,38 @@ pub fn main(a: &SubmitArgs) -> anyhow::Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    follow::run(a, &scenes, &scripts)
+    follow::run(a, &scenes, &scripts, tls.as_deref())
+}
+
+/// The TLS folder, absolute and holding the four configs; it and `--listen` agree.
+fn tls_dir(a: &SubmitArgs) -> anyhow::Result<Option<PathBuf>> {
+    let Some(d) = &a.tls else {
+        if a.listen.starts_with("tls/") {
+            return Err(BadInput(
+                "--listen tls/... needs --tls DIR (the certificates and configs)".into(),
+            )
+            .into());
+        }
+        return Ok(None);
+    };
+    if !a.listen.starts_with("tls/") {
+        return Err(BadInput(format!(
+            "--tls {}: --listen must be tls/HOST:PORT",
+            d.display()
+        ))
+        .into());
+    }
+    let d =
+        std::fs::canonicalize(d).map_err(|e| BadInput(format!("--tls {}: {e}", d.display())))?;
+    for role in ["router", "recorder", "analyzer", "engine"] {
+        let f = d.join(format!("{role}-tls.json5"));
+        if !f.is_file() {
+            return Err(BadInput(format!(
+                "--tls: {} is missing (run nodes/zenoh/make-certs.sh)",
+                f.display()
+            ))
+            .into());
+        }
+    }
+    Ok(Some(d))
 }
