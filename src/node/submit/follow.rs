@@ -81,19 +81,19 @@ pub fn run(
     let mut kids = Children::default();
     let [router, rec, an] = listeners(a, &mut kids, tls)?;
     let mut runs = Vec::new();
-    for (k, (s, p)) in scenes.iter().zip(scripts).enumerate() {
-        let id = slurm::sbatch(p, None)?;
-        eprintln!("gran-node submit: {} ({} runs): job {id}", s.name, s.runs);
-        runs.extend((0..s.runs).map(|index| Attempts {
-            scene: k,
-            index,
-            jobs: vec![id],
-            last: None,
-        }));
-    }
-    let interrupted = follow(a, scenes, scripts, &mut runs, &stop)?;
+    let followed = submit_all(scenes, scripts, &mut runs)
+        .and_then(|()| follow(a, scenes, scripts, &mut runs, &stop));
+    let all_jobs = |runs: &[Attempts]| runs.iter().flat_map(|r| r.jobs.clone()).collect::<Vec<_>>();
+    let interrupted = match followed {
+        Ok(i) => i,
+        Err(e) => {
+            // Nothing is left queued behind an error (the listeners stop as `kids` drops).
+            slurm::scancel(&all_jobs(&runs));
+            return Err(e.context("gran-node submit stopped; its Slurm jobs were cancelled"));
+        }
+    };
     if interrupted {
-        slurm::scancel(&runs.iter().flat_map(|r| r.jobs.clone()).collect::<Vec<_>>());
+        slurm::scancel(&all_jobs(&runs));
     }
     // A task ends only after both listeners acknowledged its run's end (`--wait-for`):
     // everything is in; stop them (SIGINT: they write their files and exit). Their exit
@@ -116,6 +116,25 @@ pub fn run(
         interrupted,
         started.elapsed().as_secs_f64(),
     )
+}
+
+/// Submits every scene's script; each run's first attempt into `runs`.
+fn submit_all(
+    scenes: &[Scene],
+    scripts: &[PathBuf],
+    runs: &mut Vec<Attempts>,
+) -> anyhow::Result<()> {
+    for (k, (s, p)) in scenes.iter().zip(scripts).enumerate() {
+        let id = slurm::sbatch(p, None)?;
+        eprintln!("gran-node submit: {} ({} runs): job {id}", s.name, s.runs);
+        runs.extend((0..s.runs).map(|index| Attempts {
+            scene: k,
+            index,
+            jobs: vec![id],
+            last: None,
+        }));
+    }
+    Ok(())
 }
 
 /// Polls Slurm until every run's newest attempt has finished and no retry is left to
