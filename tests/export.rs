@@ -15,6 +15,7 @@ fn export(args: &[&std::ffi::OsStr]) -> std::process::Output {
     bin().arg("export").args(args).output().expect("export")
 }
 
+#[cfg(feature = "h5md")]
 #[test]
 fn h5md_and_extxyz_read_back_in_h5py_and_ase_with_the_recorded_values() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -64,17 +65,8 @@ impl Sink for ToFile<'_> {
 fn mixed_recording(path: &std::path::Path) {
     let start = RunStart {
         scene: "mix".into(),
-        engine: "md".into(),
-        run: 0,
-        seed: 3,
-        particles: 400,
-        box_side: (400.0f64 / 0.05).sqrt(),
-        restitution: 0.9,
-        snapshot_every: 1.0,
         collision_window: 1.0,
-        record_probability: 1.0,
-        software: env!("CARGO_PKG_VERSION").into(),
-        meta_json: "{}".into(),
+        ..crate::wire::start()
     };
     let f = std::io::BufWriter::new(std::fs::File::create(path).expect("file"));
     let mut rec = Recorder::new(f, &Default::default()).expect("recorder");
@@ -175,4 +167,27 @@ fn an_output_that_is_the_input_is_refused_with_exit_2() {
         before,
         "the input must be untouched"
     );
+}
+
+/// Built without the `h5md` feature (no libhdf5), H5MD is refused up front with exit 2.
+#[cfg(not(feature = "h5md"))]
+#[test]
+fn h5md_without_the_feature_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let demo = repo("recordings/demo.mcap");
+    let out = dir.path().join("x.h5");
+    let o = export(&[
+        demo.as_os_str(),
+        "--format".as_ref(),
+        "h5md".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--features h5md") && !out.exists());
 }

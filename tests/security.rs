@@ -13,12 +13,13 @@ use std::time::{Duration, Instant};
 use zenoh::Wait;
 
 /// Certificates and users of a TLS router, made by `nodes/zenoh/make-certs.sh`.
-struct Certs {
+pub(crate) struct Certs {
     dir: tempfile::TempDir,
 }
 
 impl Certs {
-    fn new() -> Self {
+    /// Runs `make-certs.sh certs` in a folder of its own.
+    pub(crate) fn new() -> Self {
         let dir = tempfile::tempdir().expect("tempdir");
         let out = Command::new("sh")
             .arg(repo("nodes/zenoh/make-certs.sh"))
@@ -34,7 +35,8 @@ impl Certs {
         Self { dir }
     }
 
-    fn path(&self) -> &Path {
+    /// The folder holding `certs/`.
+    pub fn path(&self) -> &Path {
         self.dir.path()
     }
 

@@ -301,6 +301,31 @@ fn a_suite_through_slurm_across_two_hosts_gives_the_summaries_of_run() {
     );
 }
 
+/// `gran-node submit SCENE --out SUB --listen EP EXTRA...` in the background, its output
+/// into `log`.
+fn spawn_submit(
+    c: &Cluster,
+    scene: &Path,
+    sub: &Path,
+    ep: &str,
+    extra: &[&str],
+    log: &Path,
+) -> Proc {
+    let log = std::fs::File::create(log).expect("log");
+    Proc(
+        bin()
+            .arg("submit")
+            .arg(scene)
+            .args(["--out", sub.to_str().expect("utf-8"), "--listen", ep])
+            .args(extra)
+            .env("SLURM_CONF", &c.conf)
+            .stdout(log.try_clone().expect("log"))
+            .stderr(log)
+            .spawn()
+            .expect("submit"),
+    )
+}
+
 /// Two runs of an N = 16000 MD scene, long enough (a few seconds each) to be cancelled
 /// while running.
 fn slow_scene(dir: &Path) -> PathBuf {
@@ -322,25 +347,8 @@ fn a_task_cancelled_mid_run_is_reported_and_retried_and_the_summary_is_the_clean
     let scene = slow_scene(dir.path());
     let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
     let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let log = std::fs::File::create(dir.path().join("submit.log")).expect("log");
-    let child = Proc(
-        bin()
-            .arg("submit")
-            .arg(&scene)
-            .args([
-                "--out",
-                sub.to_str().expect("utf-8"),
-                "--listen",
-                &ep,
-                "--retries",
-                "1",
-            ])
-            .env("SLURM_CONF", &c.conf)
-            .stdout(log.try_clone().expect("log"))
-            .stderr(log)
-            .spawn()
-            .expect("submit"),
-    );
+    let log = dir.path().join("submit.log");
+    let child = spawn_submit(&c, &scene, &sub, &ep, &["--retries", "1"], &log);
     // Wait until task 0 has run for a second, then cancel it.
     let end = Instant::now() + Duration::from_secs(120);
     let task = loop {
@@ -450,18 +458,8 @@ fn ctrl_c_cancels_the_jobs_and_keeps_the_recording() {
     let scene = slow_scene(dir.path());
     let sub = dir.path().join("sub");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let log = std::fs::File::create(dir.path().join("submit.log")).expect("log");
-    let child = Proc(
-        bin()
-            .arg("submit")
-            .arg(&scene)
-            .args(["--out", sub.to_str().expect("utf-8"), "--listen", &ep])
-            .env("SLURM_CONF", &c.conf)
-            .stdout(log.try_clone().expect("log"))
-            .stderr(log)
-            .spawn()
-            .expect("submit"),
-    );
+    let log = dir.path().join("submit.log");
+    let child = spawn_submit(&c, &scene, &sub, &ep, &[], &log);
     let end = Instant::now() + Duration::from_secs(120);
     let running = || {
         let q = c
@@ -505,18 +503,8 @@ fn ctrl_c_cancels_the_jobs_and_keeps_the_recording() {
 #[test]
 fn a_suite_through_slurm_over_tls_gives_the_summary_of_run() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let made = Command::new("sh")
-        .arg(repo("nodes/zenoh/make-certs.sh"))
-        .arg("certs")
-        .current_dir(dir.path())
-        .output()
-        .expect("sh");
-    assert!(
-        made.status.success(),
-        "make-certs.sh: {}",
-        String::from_utf8_lossy(&made.stderr)
-    );
-    let certs = dir.path().join("certs");
+    let made = crate::security::Certs::new();
+    let certs = made.path().join("certs");
     let c = Cluster::start();
     let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
     let ep = format!("tls/localhost:{}", free_port());

@@ -35,7 +35,8 @@ impl<S: Sink> Observer for Tee<'_, S> {
     }
 }
 
-fn start() -> RunStart {
+/// The run start of these tests' 400-disk run.
+pub fn start() -> RunStart {
     RunStart {
         scene: "wire-test".into(),
         engine: "md".into(),

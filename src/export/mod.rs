@@ -7,6 +7,7 @@
 //! snapshots (per-cell sums only) have no particles and are counted as skipped.
 
 pub mod extxyz;
+#[cfg(feature = "h5md")]
 pub mod h5md;
 
 use crate::analysis::fields::snapshot_stats;

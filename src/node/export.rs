@@ -7,7 +7,9 @@
 //! skipped). The frames and the formats are [`crate::export`]'s.
 
 use super::BadInput;
-use crate::export::{Filter, Frame, extxyz::ExtXyz, frames, h5md::H5md};
+#[cfg(feature = "h5md")]
+use crate::export::h5md::H5md;
+use crate::export::{Filter, Frame, extxyz::ExtXyz, frames};
 use crate::protocol::RunStart;
 use crate::protocol::keys::RunKey;
 use anyhow::Context;
@@ -70,6 +72,7 @@ fn tau_range(s: &str) -> Result<(f64, f64), String> {
 
 /// A run's open output file.
 enum Writer {
+    #[cfg(feature = "h5md")]
     H5(H5md),
     Xyz(ExtXyz),
 }
@@ -77,6 +80,7 @@ enum Writer {
 impl Writer {
     fn push(&mut self, f: &Frame) -> anyhow::Result<()> {
         match self {
+            #[cfg(feature = "h5md")]
             Self::H5(w) => w.push(f),
             Self::Xyz(w) => w.push(f),
         }
@@ -84,6 +88,7 @@ impl Writer {
 
     fn finish(self) -> anyhow::Result<()> {
         match self {
+            #[cfg(feature = "h5md")]
             Self::H5(w) => w.finish(),
             Self::Xyz(w) => w.finish(),
         }
@@ -106,6 +111,14 @@ impl<R: Read> Read for Counted<R> {
 
 /// Runs `gran-node export`.
 pub fn main(a: &ExportArgs) -> anyhow::Result<ExitCode> {
+    if a.format == Format::H5md && !cfg!(feature = "h5md") {
+        return Err(BadInput(
+            "this gran-node was built without H5MD: rebuild with `cargo build --features h5md` \
+             (needs Debian's libhdf5-dev and pkg-config)"
+                .into(),
+        )
+        .into());
+    }
     let f = super::open_recording(&a.input)?;
     let one = a.scene.is_some() && a.run.is_some();
     let target = |rk: &RunKey| -> PathBuf {
@@ -163,7 +176,10 @@ pub fn main(a: &ExportArgs) -> anyhow::Result<ExitCode> {
                     let path = target(rk);
                     super::files::refuse_same_file(&a.input, &path)?;
                     let w = match a.format {
+                        #[cfg(feature = "h5md")]
                         Format::H5md => Writer::H5(H5md::create(&path, start, rk.engine.as_str())?),
+                        #[cfg(not(feature = "h5md"))]
+                        Format::H5md => unreachable!("refused before reading"),
                         Format::Extxyz => Writer::Xyz(ExtXyz::create(&path, start.box_side)?),
                     };
                     writers.entry(rk.clone()).or_insert(w)
