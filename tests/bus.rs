@@ -171,7 +171,10 @@ fn live_analysis_and_analysis_of_the_recording_agree_exactly() {
     let f = std::fs::File::open(&file).expect("recording");
     let json: Vec<(String, JsonKind)> = gran_node::record::read_any(std::io::BufReader::new(f))
         .map(|m| m.expect("readable"))
-        .filter_map(|(m, k)| Some((m.key, k?)))
+        .filter_map(|(m, k)| match k {
+            gran_node::record::Channel::Json(k) => Some((m.key, k)),
+            _ => None,
+        })
         .collect();
     for (key, kind) in [
         ("gran/analysis/demo/md/summary", JsonKind::Analysis),

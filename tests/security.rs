@@ -470,16 +470,72 @@ fn make_certs_writes_random_passwords_readable_by_the_owner_only() {
         assert!(cfg.contains(&pa), "{role}'s config lacks its password");
     }
     for f in [
-        "ca.key",
-        "router.key",
-        "users.txt",
-        "engine-tls.json5",
-        "router-tls.json5",
+        "certs-ca/ca.key",
+        "certs/router.key",
+        "certs/users.txt",
+        "certs/engine-tls.json5",
+        "certs/router-tls.json5",
     ] {
-        let mode = std::fs::metadata(a.path().join("certs").join(f))
+        let mode = std::fs::metadata(a.path().join(f))
             .expect("file")
             .permissions()
             .mode();
         assert_eq!(mode & 0o077, 0, "{f} is readable by others: {mode:o}");
     }
+    // The authority's key is never in the folder that goes to the cluster.
+    assert!(!a.path().join("certs/ca.key").exists());
+}
+
+/// `make-certs.sh ARGS` in `dir`: its output.
+fn make_certs(dir: &Path, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg(repo("nodes/zenoh/make-certs.sh"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("sh")
+}
+
+#[test]
+fn make_certs_refuses_to_replace_an_authority_and_names_a_bad_host() {
+    let a = Certs::new();
+    let ca = || std::fs::read(a.path().join("certs/ca.pem")).expect("ca.pem");
+    let (before, users) = (ca(), password(&a, "engine"));
+    let again = make_certs(a.path(), &["certs"]);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success(), "a rerun replaced the authority");
+    assert!(
+        err.contains("certs exists") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(
+        (ca(), password(&a, "engine")),
+        (before.clone(), users.clone())
+    );
+    let forced = make_certs(a.path(), &["--force", "certs", "router.example.org"]);
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert_ne!(ca(), before, "--force made no new authority");
+    assert_ne!(password(&a, "engine"), users);
+    // A host that is no name: refused with a word, nothing written.
+    let fresh = tempfile::tempdir().expect("tmp");
+    for bad in ["bad host", "a,b", "ex@mple.org", "::zz"] {
+        let o = make_certs(fresh.path(), &["certs", bad]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{bad}: accepted");
+        assert!(err.contains(&format!("host '{bad}'")), "{bad}: {err}");
+        assert!(!fresh.path().join("certs").exists(), "{bad}: wrote certs/");
+    }
+    // What openssl itself refuses is shown in its own words; nothing is left behind.
+    let o = make_certs(fresh.path(), &["certs", "999.999.1.1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("bad ip address"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(fresh.path()).expect("dir").collect();
+    assert!(left.is_empty(), "{left:?}");
 }

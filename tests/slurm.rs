@@ -63,11 +63,14 @@ fn ensure_munge() {
 }
 
 impl Cluster {
+    /// A cluster as Slurm is installed: every setting not named here at its default
+    /// (`MinJobAge` 300 s among them).
     fn start() -> Self {
-        Self::start_on(None)
+        Self::start_on(None, "")
     }
 
-    fn start_on(hosts: Option<&crate::two_hosts::Hosts>) -> Self {
+    /// With `extra` slurm.conf lines (e.g. `MinJobAge=5`).
+    fn start_on(hosts: Option<&crate::two_hosts::Hosts>, extra: &str) -> Self {
         ensure_munge();
         let dir = tempfile::tempdir().expect("tempdir");
         let d = dir.path();
@@ -91,7 +94,7 @@ impl Cluster {
              AuthType=auth/munge\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\n\
              SelectType=select/cons_tres\nSelectTypeParameters=CR_Core\n\
              AccountingStorageType=accounting_storage/none\nJobAcctGatherType=jobacct_gather/none\n\
-             MinJobAge=3600\nSlurmUser=root\nSlurmdUser=root\nReturnToService=2\n\
+             {extra}SlurmUser=root\nSlurmdUser=root\nReturnToService=2\n\
              StateSaveLocation={d}/state\nSlurmdSpoolDir={d}/spool\n\
              SlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\n\
              SlurmctldLogFile={d}/slurmctld.log\nSlurmdLogFile={d}/slurmd.log\n\
@@ -156,15 +159,37 @@ fn submit(c: &Cluster, args: &[&str]) -> std::process::Output {
         .expect("submit")
 }
 
+/// `submit SCENE --out SUB --listen tcp/127.0.0.1:FREE EXTRA...`, waited for.
+fn submit_scene(c: &Cluster, scene: &Path, sub: &Path, extra: &[&str]) -> std::process::Output {
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut args = vec![
+        scene.to_str().expect("utf-8"),
+        "--out",
+        sub.to_str().expect("utf-8"),
+        "--listen",
+        &ep,
+    ];
+    args.extend_from_slice(extra);
+    submit(c, &args)
+}
+
 #[test]
 fn submit_refuses_wildcard_endpoints_and_dry_run_scripts_pass_sbatch_test_only() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("out");
     let out_s = out.to_str().expect("utf-8");
+    // Every spelling of an unspecified address, however written, and malformed ones.
     for bad in [
         "tcp/0.0.0.0:7447",
         "tcp/[::]:7447",
+        "tcp/[::0]:7447",
+        "tcp/0:7447",
+        "tcp/0.0:7447",
+        "tcp/[0:0:0:0:0:0:0:0]:7447",
+        "tcp/[::ffff:0.0.0.0]:7447",
         "tcp/127.0.0.1",
+        "tcp/127.0.0.1:0",
+        "tcp/[::1:7447",
         "udp/127.0.0.1:7447",
     ] {
         let o = bin()
@@ -186,6 +211,20 @@ fn submit_refuses_wildcard_endpoints_and_dry_run_scripts_pass_sbatch_test_only()
             String::from_utf8_lossy(&o.stderr)
         );
     }
+    // An sbatch option cannot hold a newline (it would become a line of shell).
+    let o = bin()
+        .args(["submit", "nodes/demo.toml", "--out", out_s])
+        .args(["--listen", "tcp/127.0.0.1:17447", "--dry-run"])
+        .arg("--sbatch-arg=--time=5\necho owned")
+        .output()
+        .expect("submit");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!out.exists(), "a refused submission wrote its scripts");
     let c = Cluster::start();
     let o = submit(
         &c,
@@ -210,15 +249,36 @@ fn submit_refuses_wildcard_endpoints_and_dry_run_scripts_pass_sbatch_test_only()
     ] {
         let p = out.join("slurm").join(format!("{scene}.sbatch"));
         let text = std::fs::read_to_string(&p).expect("script");
-        assert!(
-            printed.contains(&format!("sbatch --parsable {}", p.display())),
-            "{printed}"
-        );
+        // The directives are on sbatch's command line (quoted for the shell when
+        // printed), never in #SBATCH lines.
+        let line = printed
+            .lines()
+            .find(|l| l.ends_with(&format!("'{}'", p.display())))
+            .unwrap_or_else(|| panic!("no sbatch line for {scene}: {printed}"));
+        let directives: Vec<String> = [
+            format!("--job-name=gran-{scene}"),
+            format!("--array={array}"),
+            "--ntasks=1".into(),
+            format!("--cpus-per-task={cpus}"),
+            format!(
+                "--output={}",
+                out.join("slurm/logs")
+                    .canonicalize()
+                    .expect("logs")
+                    .join(format!("{scene}-%A_%a.out"))
+                    .display()
+            ),
+            "--time=5".into(),
+        ]
+        .into();
+        for d in &directives {
+            assert!(
+                line.contains(&format!("'{d}'")),
+                "{scene}: lacks {d}: {line}"
+            );
+        }
+        assert!(!text.contains("#SBATCH"), "{text}");
         for want in [
-            format!("#SBATCH --array={array}"),
-            format!("#SBATCH --cpus-per-task={cpus}"),
-            "#SBATCH --time=5".to_string(),
-            format!("{scene}-%A_%a.out"),
             format!(" {engine} --scene '{}'", repo(&format!("nodes/{scene}.toml")).canonicalize().expect("abs").display()),
             "--run \"$SLURM_ARRAY_TASK_ID\" --connect 'tcp/127.0.0.1:17447' --wait-for record,analyze".into(),
         ] {
@@ -231,6 +291,7 @@ fn submit_refuses_wildcard_endpoints_and_dry_run_scripts_pass_sbatch_test_only()
         let t = c
             .cmd("sbatch")
             .arg("--test-only")
+            .args(&directives)
             .arg(&p)
             .output()
             .expect("sbatch");
@@ -250,7 +311,7 @@ fn submit_refuses_wildcard_endpoints_and_dry_run_scripts_pass_sbatch_test_only()
 #[test]
 fn a_suite_through_slurm_across_two_hosts_gives_the_summaries_of_run() {
     let hosts = crate::two_hosts::Hosts::new(7);
-    let c = Cluster::start_on(Some(&hosts));
+    let c = Cluster::start_on(Some(&hosts), "");
     let dir = tempfile::tempdir().expect("tempdir");
     let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
     let ep = format!("tcp/10.77.0.1:{}", free_port());
@@ -301,11 +362,11 @@ fn a_suite_through_slurm_across_two_hosts_gives_the_summaries_of_run() {
     );
 }
 
-/// `gran-node submit SCENE --out SUB --listen EP EXTRA...` in the background, its output
-/// into `log`.
+/// `gran-node submit SCENES... --out SUB --listen EP EXTRA...` in the background, its
+/// output into `log`.
 fn spawn_submit(
     c: &Cluster,
-    scene: &Path,
+    scenes: &[&Path],
     sub: &Path,
     ep: &str,
     extra: &[&str],
@@ -315,7 +376,7 @@ fn spawn_submit(
     Proc(
         bin()
             .arg("submit")
-            .arg(scene)
+            .args(scenes)
             .args(["--out", sub.to_str().expect("utf-8"), "--listen", ep])
             .args(extra)
             .env("SLURM_CONF", &c.conf)
@@ -348,7 +409,7 @@ fn a_task_cancelled_mid_run_is_reported_and_retried_and_the_summary_is_the_clean
     let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let log = dir.path().join("submit.log");
-    let child = spawn_submit(&c, &scene, &sub, &ep, &["--retries", "1"], &log);
+    let child = spawn_submit(&c, &[&scene], &sub, &ep, &["--retries", "1"], &log);
     // Wait until task 0 has run for a second, then cancel it.
     let end = Instant::now() + Duration::from_secs(120);
     let task = loop {
@@ -423,20 +484,7 @@ fn a_task_over_its_time_limit_shows_timeout_and_fails_the_submission() {
     )
     .expect("scene");
     let out = dir.path().join("sub");
-    let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let o = submit(
-        &c,
-        &[
-            p.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-            "--listen",
-            &ep,
-            "--retries",
-            "0",
-            "--sbatch-arg=--time=1",
-        ],
-    );
+    let o = submit_scene(&c, &p, &out, &["--retries", "0", "--sbatch-arg=--time=1"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
@@ -459,7 +507,7 @@ fn ctrl_c_cancels_the_jobs_and_keeps_the_recording() {
     let sub = dir.path().join("sub");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let log = dir.path().join("submit.log");
-    let child = spawn_submit(&c, &scene, &sub, &ep, &[], &log);
+    let child = spawn_submit(&c, &[&scene], &sub, &ep, &[], &log);
     let end = Instant::now() + Duration::from_secs(120);
     let running = || {
         let q = c
@@ -544,6 +592,11 @@ fn a_suite_through_slurm_over_tls_gives_the_summary_of_run() {
             "{listen}"
         );
     }
+    demo_summary_is_runs(&sub, &local);
+}
+
+/// `gran-node run nodes/demo.toml --out LOCAL` gives the demo's summary.json of `sub`.
+fn demo_summary_is_runs(sub: &Path, local: &Path) {
     let r = bin()
         .args([
             "run",
@@ -555,9 +608,103 @@ fn a_suite_through_slurm_over_tls_gives_the_summary_of_run() {
         .expect("run");
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let f = |d: &Path| std::fs::read(d.join("analysis/demo/md/summary.json")).expect("summary");
-    assert_eq!(
-        f(&sub),
-        f(&local),
-        "summary.json over TLS differs from run's"
+    assert_eq!(f(sub), f(local), "demo's summary.json differs from run's");
+}
+
+/// A scene file `name` of N = 16000 elastic disks at n = 0.05 running for about `tau`
+/// tau (tau 100 is about 1.6 M collisions, a few seconds).
+fn scene_of(dir: &Path, name: &str, tau: f64, restitution: f64) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            "[scene]\nname = \"{name}\"\nengine = \"md\"\ndensity = 0.05\nbox_mfp = 80.0\n\
+             restitution = {restitution}\nwarmup_tau = 1.0\ntau_max = {tau:.1}\n\
+             snapshot_every = 10.0\ncollision_window = 10.0\nruns = 1\nseed = 5\n"
+        ),
+    )
+    .expect("scene");
+    p
+}
+
+/// Slurm's controller forgets a finished job `MinJobAge` after its end (300 s by
+/// default; 5 s here: the record was gone 9 s after the job's end when measured): a
+/// suite whose arrays end 30 s and more apart outlives the record of its first job.
+/// `submit` judges that run by what the bus saw and goes on; the summaries are `run`'s.
+#[test]
+fn a_suite_outliving_slurms_record_of_its_first_job_completes() {
+    let c = Cluster::start_on(None, "MinJobAge=5\n");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let slow = scene_of(dir.path(), "slow", 800.0, 1.0);
+    let (sub, local) = (dir.path().join("sub"), dir.path().join("local"));
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let log = dir.path().join("submit.log");
+    let child = spawn_submit(&c, &[&repo("nodes/demo.toml"), &slow], &sub, &ep, &[], &log);
+    let out = crate::procs::finish(child, Duration::from_secs(400));
+    let text = std::fs::read_to_string(&log).expect("log");
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("runs: 0 pending, 0 running, 2 done, 0 failed"),
+        "{text}"
     );
+    // The demo's job was purged before the end (else this test shows nothing).
+    let first = text
+        .lines()
+        .find_map(|l| l.strip_prefix("gran-node submit: demo (1 runs): job "))
+        .expect("demo's job id");
+    let q = c
+        .cmd("scontrol")
+        .args(["show", "job", first])
+        .output()
+        .expect("scontrol");
+    assert!(
+        String::from_utf8_lossy(&q.stderr).contains("Invalid job id"),
+        "job {first} still known to Slurm: the suite was too short to test the purge"
+    );
+    demo_summary_is_runs(&sub, &local);
+    let s = crate::procs::summary_of(&sub.join("analysis"), "slow/md");
+    assert!(s["complete"] == true, "{s}");
+}
+
+/// A collapse is a result, through Slurm as in `run` (exit 3), though Slurm records
+/// the task as FAILED with exit code 3: nothing is resubmitted.
+#[test]
+fn a_collapse_through_slurm_is_exit_3_and_never_resubmitted() {
+    let c = Cluster::start();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sub = dir.path().join("sub");
+    let o = submit_scene(&c, &repo("nodes/collapse.toml"), &sub, &["--retries", "2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(!err.contains("resubmitting"), "{err}");
+    assert!(
+        err.contains("runs: 0 pending, 0 running, 1 done, 0 failed"),
+        "{err}"
+    );
+}
+
+/// A log folder with a space and a scene name with a quote reach Slurm as given
+/// (directives are sbatch arguments, never `#SBATCH` words).
+#[test]
+fn a_path_with_a_space_and_a_name_with_a_quote_reach_slurm_as_given() {
+    let c = Cluster::start();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(repo("nodes/demo.toml")).expect("demo");
+    let scene = dir.path().join("quoted.toml");
+    std::fs::write(&scene, text.replace("name = \"demo\"", "name = \"o'neil\"")).expect("scene");
+    let sub = dir.path().join("my runs");
+    let o = submit_scene(&c, &scene, &sub, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let logs: Vec<String> = std::fs::read_dir(sub.join("slurm/logs"))
+        .expect("the task's log folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        logs.iter()
+            .any(|l| l.starts_with("o'neil-") && l.ends_with("_0.out")),
+        "{logs:?}"
+    );
+    let s = crate::procs::summary_of(&sub.join("analysis"), "o'neil/md");
+    assert!(s["complete"] == true, "{s}");
 }

@@ -11,6 +11,7 @@ mod config_files;
 mod dsmc_physics;
 mod engine_faults;
 mod export;
+mod field;
 mod foxglove;
 mod golden;
 mod harden;

@@ -80,12 +80,41 @@ pub fn acknowledge(session: &zenoh::Session, rk: &RunKey, role: &str, producer: 
     }
 }
 
+/// How the ledger judged a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Judged {
+    /// A data message it took (fresh, a duplicate, or a status).
+    Admitted,
+    /// A data message it rejected (counted and named by the ledger).
+    Rejected,
+    /// Not on the data plane: no business of the ledger.
+    Other,
+}
+
+impl Judged {
+    fn of(o: &Outcome) -> Self {
+        match o {
+            Outcome::Ignored => Self::Other,
+            Outcome::Rejected => Self::Rejected,
+            _ => Self::Admitted,
+        }
+    }
+}
+
 /// What a listening node does with what the driver hands it.
 pub trait Handler {
     /// Per-copy state of this node.
     type Tally: Tally;
-    /// Every sample, before admission (a recorder writes it: nothing is lost).
-    fn raw(&mut self, _key: &str, _bytes: &[u8]) -> anyhow::Result<()> {
+    /// Every sample, once judged, with the ledger as it is after it (a recorder writes
+    /// it, on its key's channel or the rejected one: nothing is lost, and no key sizes
+    /// the file).
+    fn raw(
+        &mut self,
+        _key: &str,
+        _bytes: &[u8],
+        _judged: Judged,
+        _ledger: &mut Ledger<Self::Tally>,
+    ) -> anyhow::Result<()> {
         Ok(())
     }
     /// An admitted message.
@@ -148,12 +177,12 @@ pub fn drive<H: Handler>(
         {
             let key = s.key_expr().as_str().to_string();
             let bytes = s.payload().to_bytes();
-            h.raw(&key, &bytes)?;
             last = Some(Instant::now());
             let adm = ledger.admit(&key, &bytes);
             if let Some(line) = adm.line {
                 eprintln!("gran-node {}: {line}", o.role);
             }
+            h.raw(&key, &bytes, Judged::of(&adm.outcome), &mut ledger)?;
             let Outcome::Fresh {
                 run,
                 header,

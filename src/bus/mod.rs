@@ -3,10 +3,12 @@
 //! Owns: the transport flags and the session ([`transport`]), an engine run's publisher
 //! with its byte-bounded queue, metadata queryable and liveliness token ([`publish`],
 //! [`queue`]), the liveliness watches of the roles an engine waits for ([`roles`]) and
-//! of the engines a listener follows ([`engines`]), and the listening driver of the
-//! recorder and the live analyzer ([`listen`]). Nothing outside this module names the
+//! of the engines a listener follows ([`engines`]), the listening driver of the
+//! recorder and the live analyzer ([`listen`]), and the watch of acknowledged run ends
+//! that `submit` judges runs by ([`ends`]). Nothing outside this module names the
 //! Zenoh crate: nodes hold a [`Session`] and call the functions here.
 
+pub mod ends;
 pub mod engines;
 pub mod listen;
 pub mod publish;

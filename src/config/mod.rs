@@ -302,6 +302,28 @@ pub fn load_scenes(path: impl AsRef<Path>) -> Result<Vec<Scene>, ConfigError> {
     load(path).map(Loaded::into_scenes)
 }
 
+/// The scenes of every file of a command line (`run`, `submit`), in order: scene names
+/// must be distinct across all of them (a run is named by its scene, so two scenes of
+/// one name would be one run twice, and one of them silently lost).
+pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Scene>, ConfigError> {
+    let mut scenes: Vec<Scene> = Vec::new();
+    for p in paths {
+        for s in load_scenes(p)? {
+            if let Some(first) = scenes.iter().find(|f| f.name == s.name) {
+                let message = format!(
+                    "scene.name {:?} is used by both {} and {}; names must be distinct",
+                    s.name,
+                    first.path.display(),
+                    s.path.display()
+                );
+                return Err(Checker { path: &s.path }.fail("scene.name", message));
+            }
+            scenes.push(s);
+        }
+    }
+    Ok(scenes)
+}
+
 /// Validates the text of a scene file; `path` is only used for [`Scene::path`] and in
 /// messages. A suite file is rejected (use [`load`]).
 pub fn parse_scene(path: impl AsRef<Path>, text: &str) -> Result<Scene, ConfigError> {

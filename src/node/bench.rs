@@ -32,8 +32,9 @@ pub struct BenchArgs {
     /// Override the neighbour-cell side (sigma).
     #[arg(long, value_name = "SIGMA")]
     cell_size: Option<f64>,
-    /// Instead: the bus benchmark (engine alone vs with router and recorder, recorder
-    /// and replay throughput) on run 0 of the first scene.
+    /// Instead: the bus benchmark (engine alone, alone beside a busy core, and with
+    /// router and recorder; recorder and replay throughput) on run 0 of the first
+    /// scene, repeated --runs times (medians), beside --baseline BIN if given.
     #[arg(long)]
     bus: bool,
     /// Instead: the DSMC benchmark on run 0 of the first scene (default
@@ -61,9 +62,9 @@ pub struct BenchArgs {
     /// 256000): ns per collision and per event against N; writes OUT/scaling/.
     #[arg(long)]
     scaling: bool,
-    /// --scaling: also run every point with this gran-node binary (an older build, e.g.
-    /// a commit built in a git worktree), each point as a child process of both builds.
-    #[arg(long, value_name = "BIN", requires = "scaling")]
+    /// --scaling and --bus: also run every point with this gran-node binary (an older
+    /// build, e.g. a commit built in a git worktree), as child processes of both builds.
+    #[arg(long, value_name = "BIN")]
     baseline: Option<PathBuf>,
     /// Sweeps and --scaling: a corner of each grid with fewer particles and runs (a
     /// minute or so; --scaling: N = 4000 and 16000 only).
@@ -118,6 +119,9 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     } else {
         a.scenes.clone()
     };
+    if a.baseline.is_some() && !a.scaling && !a.bus {
+        return Err(super::BadInput("--baseline BIN goes with --scaling or --bus".into()).into());
+    }
     if !a.sweep.is_empty() {
         super::bench_sweep::run(&a.sweep, &a.nodes, &a.out, a.quick)?;
         return Ok(ExitCode::SUCCESS);
@@ -127,7 +131,7 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if a.bus {
-        super::bench_bus::run(&scenes[0])?;
+        super::bench_bus::run(&scenes[0], a.runs, a.baseline.as_deref())?;
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(f) = &a.analyze {

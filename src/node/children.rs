@@ -4,7 +4,10 @@
 //! guard that holds every child started: on drop (a normal end, an error, a panic
 //! unwinding, a signal turned into a stop request) each one still running gets SIGINT
 //! (the recorder closes its file, the analyzer writes its outputs), then SIGKILL if it
-//! has not exited within the grace time.
+//! has not exited within the grace time. Where the guard never runs (`kill -9`, the OOM
+//! killer) each child gets SIGINT from the kernel as its parent dies
+//! ([`super::signal::stop_with_parent`]); children must be started from the main
+//! thread for that.
 
 use anyhow::Context;
 use std::fs::File;
@@ -61,13 +64,13 @@ impl Children {
         } else {
             Stdio::from(err.try_clone()?)
         };
-        let child = Command::new(exe)
-            .args(args)
+        let mut cmd = Command::new(exe);
+        cmd.args(args)
             .stdin(Stdio::null())
             .stdout(out)
-            .stderr(Stdio::from(err))
-            .spawn()
-            .with_context(|| format!("starting {what}"))?;
+            .stderr(Stdio::from(err));
+        super::signal::stop_with_parent(&mut cmd);
+        let child = cmd.spawn().with_context(|| format!("starting {what}"))?;
         let id = child.id();
         self.live.push((what, child));
         Ok(id)

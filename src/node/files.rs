@@ -62,6 +62,15 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
     if let Some(r) = &rejected {
         println!("{r}: not valid wire messages");
     }
+    if i.rejected.0 > 0 {
+        println!(
+            "{} messages the recorder refused, kept apart on {} (keys such as {}): never \
+             replayed or analysed",
+            i.rejected.0,
+            crate::record::rejected::TOPIC,
+            i.rejected.1.join(", ")
+        );
+    }
     if let Some(d) = &i.damage {
         println!("damaged or unfinished: {d} (use `gran-node recover`)");
         anyhow::bail!(

@@ -4,14 +4,18 @@
 //! publishers rather than dropping data), writes every sample unchanged, flushes the
 //! open chunk every second (a killed recorder loses at most that second) and before it
 //! acknowledges a run end (closed chunk, `sync_data`: acknowledged means durable), and
-//! at the end reports per run whether every message arrived. It listens through the driver of
-//! [`crate::bus::listen`]: the same admission, run identity and stop rules as the analyzer;
-//! every sample is written before it is judged, so nothing is lost.
+//! at the end reports per run whether every message arrived. It listens through the
+//! driver of [`crate::bus::listen`]: the same admission, run identity and stop rules as
+//! the analyzer. Where a sample goes is judged first: an admitted message, and an
+//! acknowledgement or result of a run it saw, onto its key's channel (while the
+//! channel bound allows); anything refused — a foreign key, a rejected message, a key
+//! beyond the bound — onto the one rejected channel with its key inside, counted and
+//! named on one line. Nothing is lost, and no key sizes the file.
 
 use super::signal::Stop;
-use crate::bus::listen::{Handler, Options, drive};
+use crate::bus::listen::{Handler, Judged, Options, drive};
 use crate::bus::transport::{Mode, TransportArgs};
-use crate::protocol::keys::{self, RunKey};
+use crate::protocol::keys::{self, Plane, RunKey};
 use crate::protocol::ledger::Ledger;
 use crate::protocol::stream::Audit;
 use crate::protocol::{self, Body, Header};
@@ -64,40 +68,119 @@ impl Rec<'_> {
     fn named<T>(&self, r: Result<T, crate::record::RecordError>) -> anyhow::Result<T> {
         r.with_context(|| format!("writing {}", self.path.display()))
     }
+
+    fn say(&self, line: Option<String>) {
+        if let Some(l) = line {
+            eprintln!("gran-node record: {l}");
+        }
+    }
+
+    /// Where a message off the data plane goes: `Some(kind)` onto its own channel (a
+    /// JSON kind, or `None` for the wire encoding), `None` onto the rejected channel
+    /// (a foreign key, or a result of a run this recorder never saw: counted, named).
+    fn place(
+        &self,
+        key: &str,
+        bytes: &[u8],
+        ledger: &mut Ledger<Audit>,
+    ) -> Option<Option<JsonKind>> {
+        let known = match Plane::of(key) {
+            None => {
+                let why = "a key of no gran-node plane (README, Keys)";
+                self.say(ledger.refuse(key, "foreign key", why));
+                return None;
+            }
+            Some(Plane::Ack(rk) | Plane::Map(rk)) => ledger.knows(&rk),
+            Some(Plane::Analysis(s, e)) => ledger.knows_group(s.as_str(), e.as_str()),
+            Some(Plane::Data(..)) => false,
+        };
+        if !known {
+            let why = "an acknowledgement or result of a run no engine published here";
+            self.say(ledger.refuse(key, "result of an unknown run", why));
+            return None;
+        }
+        let kind = JsonKind::of_key(key)?;
+        if is_json_object(bytes) {
+            return Some(Some(kind));
+        }
+        // Kept, on a wire channel (as every key was before), and named.
+        eprintln!(
+            "gran-node record: {key}: an analysis result that is not a JSON object \
+             ({} bytes); recorded as an opaque message",
+            bytes.len()
+        );
+        Some(None)
+    }
+
+    /// Whether `key` has a channel or may get one: data keys up to the recording's
+    /// bound, other keys up to half of it (a flood of results cannot crowd out runs).
+    fn room(&self, key: &str, judged: Judged, ledger: &mut Ledger<Audit>) -> bool {
+        let bound = match judged {
+            Judged::Other => crate::record::MAX_CHANNELS / 2,
+            _ => crate::record::MAX_CHANNELS,
+        };
+        if self.rec.has_channel(key) || self.rec.channels() < bound {
+            return true;
+        }
+        let why = format!("the recording holds {bound} channels, the bound for its plane");
+        self.say(ledger.refuse(key, "key beyond the channel bound", &why));
+        false
+    }
+
+    /// Writes on the key's own channel.
+    fn own(&mut self, key: &str, bytes: &[u8], json: Option<JsonKind>) -> anyhow::Result<()> {
+        let r = match json {
+            Some(kind) => self.rec.write_json(key, kind, bytes, now_ns()),
+            None => {
+                let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
+                self.rec.write(key, bytes, now_ns(), publish)
+            }
+        };
+        self.named(r)
+    }
+
+    /// Keeps a refused message on the rejected channel (while its budget lasts).
+    fn apart(&mut self, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
+        let r = self.rec.write_rejected(key, bytes, now_ns());
+        if !self.named(r)? && self.rec.rejected_dropped == 1 {
+            eprintln!(
+                "gran-node record: the rejected channel holds its {} MiB: further refused \
+                 messages are only counted",
+                crate::record::rejected::BUDGET >> 20
+            );
+        }
+        Ok(())
+    }
 }
 
 impl Handler for Rec<'_> {
     type Tally = Audit;
 
-    fn raw(&mut self, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
+    fn raw(
+        &mut self,
+        key: &str,
+        bytes: &[u8],
+        judged: Judged,
+        ledger: &mut Ledger<Audit>,
+    ) -> anyhow::Result<()> {
         if bytes.len() > protocol::MAX_MESSAGE {
             // No reader could read it back (records are limited to a wire message): not
             // written. On a data key the ledger counts and names it; elsewhere, here.
-            if !key.starts_with("gran/data/") {
-                eprintln!(
-                    "gran-node record: not recording a message of {} bytes on {key}: over the \
-                     {}-byte limit",
-                    bytes.len(),
-                    protocol::MAX_MESSAGE
-                );
+            if judged == Judged::Other {
+                let why = format!("over the {}-byte limit", protocol::MAX_MESSAGE);
+                self.say(ledger.refuse(key, "oversized message", &why));
             }
             return Ok(());
         }
-        if let Some(kind) = JsonKind::of_key(key) {
-            if is_json_object(bytes) {
-                let r = self.rec.write_json(key, kind, bytes, now_ns());
-                return self.named(r);
-            }
-            // Kept, on a wire channel (as every key was before), and named.
-            eprintln!(
-                "gran-node record: {key}: an analysis result that is not a JSON object \
-                 ({} bytes); recorded as an opaque message",
-                bytes.len()
-            );
+        let place = match judged {
+            Judged::Admitted => Some(None),
+            Judged::Rejected => None,
+            Judged::Other => self.place(key, bytes, ledger),
+        };
+        match place {
+            Some(json) if self.room(key, judged, ledger) => self.own(key, bytes, json),
+            _ => self.apart(key, bytes),
         }
-        let publish = protocol::decode_header(bytes).map_or(0, |h| h.wall_ns);
-        let r = self.rec.write(key, bytes, now_ns(), publish);
-        self.named(r)
     }
 
     fn fresh(&mut self, rk: &RunKey, h: &Header, b: &Body) -> anyhow::Result<()> {
@@ -117,8 +200,11 @@ impl Handler for Rec<'_> {
                 Some(json) => {
                     let topic = crate::record::scalars::topic(rk);
                     let kind = crate::record::json::JsonKind::Scalars;
-                    let r = self.rec.write_json(&topic, kind, json.as_bytes(), now_ns());
-                    self.named(r)
+                    match self.rec.write_json(&topic, kind, json.as_bytes(), now_ns()) {
+                        // Derived from recorded data: at the channel bound, left out.
+                        Err(crate::record::RecordError::Channels(_)) => Ok(()),
+                        r => self.named(r),
+                    }
                 }
                 None => Ok(()),
             },
@@ -201,6 +287,7 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
     };
     let ledger = drive(&session, &o, &mut h, &|| stop.requested())?;
     let (messages, bytes) = (h.rec.messages, h.rec.bytes);
+    let ((apart, _), counted) = (h.rec.rejected_kept, h.rec.rejected_dropped);
     h.rec
         .finish()
         .with_context(|| format!("finishing {}", a.output.display()))?;
@@ -209,6 +296,12 @@ pub fn main(a: &RecordArgs) -> anyhow::Result<ExitCode> {
         "recorded {messages} messages ({bytes} bytes) into {}",
         a.output.display()
     );
+    if apart + counted > 0 {
+        println!(
+            "kept {apart} refused messages apart on {} ({counted} more only counted)",
+            crate::record::rejected::TOPIC
+        );
+    }
     Ok(report(&ledger))
 }
 

@@ -37,12 +37,22 @@ pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let file = super::open_recording(&a.input)?;
     let session = a.transport.open(Mode::Client)?;
     let start = Instant::now();
-    let (mut first, mut sent) = (None::<u64>, 0u64);
-    for m in record::read(BufReader::new(file)) {
+    let (mut first, mut sent, mut refused) = (None::<u64>, 0u64, 0u64);
+    for m in record::read_any(BufReader::new(file)) {
         if stop.requested() {
             break;
         }
-        let m = m.with_context(|| format!("reading {}", a.input.display()))?;
+        let (m, channel) = m.with_context(|| format!("reading {}", a.input.display()))?;
+        match channel {
+            record::Channel::Wire => {}
+            // What the recorder refused was never an engine's: not published again.
+            record::Channel::Rejected => {
+                refused += 1;
+                continue;
+            }
+            // Analysis results are made anew by whoever listens.
+            record::Channel::Json(_) => continue,
+        }
         if !wanted(a, &m) {
             continue;
         }
@@ -60,6 +70,12 @@ pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
     }
     crate::bus::close(&session);
     println!("replayed {sent} messages from {}", a.input.display());
+    if refused > 0 {
+        println!(
+            "left out {refused} messages the recorder had refused ({}): never replayed",
+            record::rejected::TOPIC
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -8,7 +8,8 @@
 //! exit code, and the report (`index.html`, by [`super::report`]). Children's logs go
 //! to `DIR/logs/`; no child outlives `run` ([`super::children::Children`]).
 //!
-//! Exit codes: 130 if interrupted; 2 for bad input (nothing started); 1 if a run failed
+//! Exit codes: 130 if interrupted (SIGINT, SIGTERM, or SIGHUP: a hang-up, after which
+//! what `run` prints goes to `DIR/logs/run.log`); 2 for bad input (nothing started); 1 if a run failed
 //! (its engine could not start, or exited other than completed or collapsed), a run
 //! arrived incomplete, or the recorder or analyzer failed; 3 if a run collapsed; else 0.
 //! A run that fails does not stop the suite.
@@ -81,10 +82,7 @@ pub type Fates = Vec<(String, RunFate)>;
 
 /// Runs `gran-node run`.
 pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
-    let mut scenes = Vec::new();
-    for p in &a.scenes {
-        scenes.extend(crate::config::load_scenes(p)?);
-    }
+    let scenes = crate::config::load_all(&a.scenes)?;
     let logs = a.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     for s in &scenes {
@@ -100,6 +98,8 @@ pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
         })
         .collect();
     let stop = Stop::install();
+    // After a hang-up the terminal is gone: what `run` still has to say goes here.
+    stop.hangup_log(logs.join("run.log"));
     let mut kids = Children::default();
     let started = Instant::now();
     let (fates, helpers_ok) = suite(a, &jobs, &logs, &mut kids, &stop)?;

@@ -182,6 +182,58 @@ impl RunKey {
     }
 }
 
+/// What a key is, by the grammar of the table in the module doc. Keys of no plane
+/// (anything else a bus peer may put under `gran/`) are foreign: a listener counts and
+/// names them, and never lets one size anything (a channel, a run).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Plane {
+    /// `gran/data/<scene>/<engine>/<run>/<kind>`.
+    Data(RunKey, Kind),
+    /// A run end's acknowledgement: `gran/ack/<scene>/<engine>/<run>/<role>/<id>` or the
+    /// analyzer's `gran/analysis/<scene>/<engine>/<run>/ack/<id>`.
+    Ack(RunKey),
+    /// A run's field map, `gran/analysis/<scene>/<engine>/<run>/map/<field>`.
+    Map(RunKey),
+    /// A group's result, `gran/analysis/<scene>/<engine>/<what>`.
+    Analysis(Id, Id),
+}
+
+impl Plane {
+    /// The plane of `key`; `None` for a foreign key.
+    pub fn of(key: &str) -> Option<Self> {
+        let c: Vec<&str> = key.split('/').collect();
+        let run = |s: &str, e: &str, r: &str| -> Option<RunKey> {
+            Some(RunKey {
+                scene: Id::new("scene", s).ok()?,
+                engine: Id::new("engine", e).ok()?,
+                run: r.parse().ok()?,
+            })
+        };
+        let id = |what, v: &str| Id::new(what, v).ok();
+        match c.as_slice() {
+            ["gran", "data", ..] => RunKey::parse_data(key).map(|(rk, k)| Self::Data(rk, k)),
+            ["gran", "ack", s, e, r, role, i] => {
+                id("role", role)?;
+                id("id", i)?;
+                run(s, e, r).map(Self::Ack)
+            }
+            ["gran", "analysis", s, e, r, "ack", i] => {
+                id("id", i)?;
+                run(s, e, r).map(Self::Ack)
+            }
+            ["gran", "analysis", s, e, r, "map", f] => {
+                id("field", f)?;
+                run(s, e, r).map(Self::Map)
+            }
+            ["gran", "analysis", s, e, w] => {
+                id("what", w)?;
+                Some(Self::Analysis(id("scene", s)?, id("engine", e)?))
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Data of every run, optionally narrowed to one scene and/or engine.
 pub fn data_filter(scene: Option<&Id>, engine: Option<&Id>) -> String {
     let s = scene.map_or("*", Id::as_str);
@@ -241,5 +293,45 @@ mod tests {
             // (That `acks()` matches them is checked where key expressions are: bus.)
         }
         assert_eq!(RunKey::ack_role("gran/analysis/a/md/3/summary"), None);
+    }
+
+    #[test]
+    fn every_key_gran_node_puts_has_its_plane_and_others_none() {
+        let rk = RunKey {
+            scene: id("s"),
+            engine: id("md"),
+            run: 2,
+        };
+        assert_eq!(
+            Plane::of(&rk.data(Kind::Cells)),
+            Some(Plane::Data(rk.clone(), Kind::Cells))
+        );
+        for role in ["record", "analyze"] {
+            let k = rk.ack(&id(role), &id("x-1"));
+            assert_eq!(Plane::of(&k), Some(Plane::Ack(rk.clone())), "{k}");
+        }
+        assert_eq!(
+            Plane::of(&rk.map(&id("density"))),
+            Some(Plane::Map(rk.clone()))
+        );
+        let summary = analysis(&id("s"), &id("md"), &id("summary"));
+        assert_eq!(
+            Plane::of(&summary),
+            Some(Plane::Analysis(id("s"), id("md")))
+        );
+        for foreign in [
+            "gran/x/1",
+            "gran",
+            "other/data/s/md/0/snapshot",
+            "gran/data/s/md/0/nonsense",
+            "gran/data/s/md/0/snapshot/extra",
+            "gran/ack/s/md/zero/record/r",
+            "gran/analysis/s/md/0/map/a/b",
+            "gran/analysis/s/md",
+            "gran/meta/s/md/0",
+            "gran/alive/record/r-1",
+        ] {
+            assert_eq!(Plane::of(foreign), None, "{foreign}");
+        }
     }
 }

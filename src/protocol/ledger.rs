@@ -9,9 +9,12 @@
 //! duplicate sequence number is counted and dropped); only then does the listener's
 //! per-copy state (a [`Tally`]) see it. A bad message is counted and named on one line
 //! ([`Rejections`]: once per producer and kind, at most [`MAX_LINES`] lines), never
-//! more. Snapshot bytes held for joining parts or waiting for a run start are bounded
-//! ([`HELD_BUDGET`]) across all copies. Only a checked run end of a copy whose run start
-//! was seen counts a run key as ended, once. Must not touch: transport or files.
+//! more. What a peer can make it hold is bounded: run keys ([`MAX_RUN_KEYS`]), copies
+//! per run key ([`MAX_COPIES`]: a new copy evicts one that never had a run start or
+//! ended unclean, never a whole one), sequence numbers audited ([`MAX_AUDITED`]), and
+//! snapshot bytes held for joining parts or waiting for a run start ([`HELD_BUDGET`]),
+//! all across every copy. Only a checked run end of a copy whose run start was seen
+//! counts a run key as ended, once. Must not touch: transport or files.
 
 use super::body::MAX_PARTS;
 use super::keys::RunKey;
@@ -19,8 +22,15 @@ use super::stream::Audit;
 use super::{Body, Header, RunStart};
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
-/// Most copies (producers) of one run key that are kept apart; more are rejected.
+/// Most copies (producers) of one run key that are kept apart: a new one beyond evicts a
+/// copy without a run start or one that ended unclean, or is rejected.
 pub const MAX_COPIES: usize = 8;
+/// Most run keys a listener keeps (the paper suite has 23); messages of more are
+/// rejected.
+pub const MAX_RUN_KEYS: usize = 2048;
+/// Most sequence numbers audited over all copies (a paper run sends a few thousand
+/// messages); messages beyond are rejected.
+pub const MAX_AUDITED: usize = 1 << 21;
 /// Most bytes of snapshot data held, over all copies, for joining parts or waiting
 /// for a run start (a paper DSMC snapshot is 64 MiB).
 pub const HELD_BUDGET: usize = 256 << 20;
@@ -142,6 +152,8 @@ pub struct Copy<T> {
     /// The listener's state of this copy.
     pub tally: T,
     held: usize,
+    /// Its engine went away before its run end.
+    pub lost: bool,
 }
 
 impl<T: Tally> Copy<T> {
@@ -152,12 +164,23 @@ impl<T: Tally> Copy<T> {
             bounds: None,
             tally: T::default(),
             held: 0,
+            lost: false,
         }
     }
 
     /// Whether this copy ended and arrived whole.
     pub fn clean(&self) -> bool {
         self.start.is_some() && self.tally.audit().verdict().is_ok()
+    }
+
+    /// Why this copy may make room for a new one (no run start, or over and not whole).
+    fn evictable(&self) -> Option<&'static str> {
+        let over = self.lost || self.tally.audit().end.is_some();
+        match (self.start.is_some(), over && !self.clean()) {
+            (false, _) => Some("it never had a run start"),
+            (true, true) => Some("it ended unclean"),
+            (true, false) => None,
+        }
     }
 }
 
@@ -255,6 +278,9 @@ pub struct Ledger<T> {
     /// Rejected messages.
     pub rejects: Rejections,
     held: usize,
+    audited: usize,
+    /// Copies evicted to make room for new ones, one line each.
+    pub evicted: Vec<String>,
 }
 
 impl<T> Default for Ledger<T> {
@@ -265,6 +291,8 @@ impl<T> Default for Ledger<T> {
             lost_unseen: BTreeSet::new(),
             rejects: Rejections::default(),
             held: 0,
+            audited: 0,
+            evicted: Vec::new(),
         }
     }
 }

@@ -328,6 +328,11 @@ impl Audit {
         self.seen.contains_key(&seq)
     }
 
+    /// How many distinct sequence numbers arrived (what this audit holds).
+    pub fn seen(&self) -> usize {
+        self.seen.len()
+    }
+
     /// Sequence numbers below which every message should have arrived: the run end's,
     /// or one past the highest seen.
     fn top(&self) -> u64 {

@@ -1,14 +1,17 @@
 //! MCAP recordings: writing messages as they arrive, reading them back.
 //!
-//! Owns: the recording format. One MCAP channel per key expression, every channel
-//! with the schema [`SCHEMA_NAME`] (the wire format version is in the name and in the
-//! file metadata), message encoding [`ENCODING`], zstd chunks. Messages are stored as
-//! received: the payload is the wire message unchanged, so a recording replays
-//! bit-exactly. Generic over `Write + Seek` / `Read`, so tests need no disk.
-//! Must not touch: transport; the nodes feed it.
+//! Owns: the recording format. One MCAP channel per key of an admitted message, every
+//! wire channel with the schema [`SCHEMA_NAME`] (the wire format version is in the name
+//! and in the file metadata), message encoding [`ENCODING`], zstd chunks; JSON channels
+//! for analysis results ([`json`]); at most [`MAX_CHANNELS`] channels, and one more,
+//! [`rejected::TOPIC`], for every refused message with its key inside ([`rejected`]).
+//! Messages are stored as received: the payload is the wire message unchanged, so a
+//! recording replays bit-exactly. Generic over `Write + Seek` / `Read`, so tests need no
+//! disk. Must not touch: transport; the nodes feed it (and decide what is refused).
 
 pub mod json;
 pub mod recover;
+pub mod rejected;
 pub mod scalars;
 
 use crate::protocol::PROTOCOL_VERSION;
@@ -26,6 +29,9 @@ pub const ENCODING: &str = "x-gran-bincode";
 pub const RECORD_FRAMING: usize = 64 << 10;
 /// Uncompressed chunk size: what a killed recorder can lose at most, with `flush`.
 pub const CHUNK_BYTES: u64 = 1 << 20;
+/// Most channels of a recording, the rejected channel aside (an MCAP file holds at most
+/// 65 535; the paper suite needs about 300).
+pub const MAX_CHANNELS: usize = 10_000;
 
 /// Errors of reading or writing a recording.
 #[derive(Debug, thiserror::Error)]
@@ -42,6 +48,20 @@ pub enum RecordError {
     /// Not a gran-node recording.
     #[error("not a gran-node recording: {0}")]
     Foreign(String),
+    /// The recording holds [`MAX_CHANNELS`] channels already.
+    #[error("the recording holds {MAX_CHANNELS} channels already: no channel for {0}")]
+    Channels(String),
+}
+
+/// The channel a recorded message came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    /// A wire channel: the message is a gran-node wire message on its key.
+    Wire,
+    /// A JSON channel of this kind.
+    Json(JsonKind),
+    /// The rejected channel: a refused message, with the key it came on.
+    Rejected,
 }
 
 /// Writes messages into an MCAP file.
@@ -51,10 +71,15 @@ pub struct Recorder<W: Write + Seek> {
     json_schemas: HashMap<JsonKind, u16>,
     channels: HashMap<String, u16>,
     sequence: HashMap<u16, u32>,
+    rejected: Option<u16>,
     /// Messages written.
     pub messages: u64,
     /// Payload bytes written.
     pub bytes: u64,
+    /// Refused messages kept on the rejected channel, and their payload bytes.
+    pub rejected_kept: (u64, u64),
+    /// Refused messages only counted (the rejected channel's budget was spent).
+    pub rejected_dropped: u64,
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -81,8 +106,11 @@ impl<W: Write + Seek> Recorder<W> {
             json_schemas: HashMap::new(),
             channels: HashMap::new(),
             sequence: HashMap::new(),
+            rejected: None,
             messages: 0,
             bytes: 0,
+            rejected_kept: (0, 0),
+            rejected_dropped: 0,
         })
     }
 
@@ -99,6 +127,58 @@ impl<W: Write + Seek> Recorder<W> {
         self.messages += 1;
         self.bytes += payload.len() as u64;
         Ok(())
+    }
+
+    /// Keeps a message refused on `key` on the rejected channel, while its budget
+    /// ([`rejected::BUDGET`]) lasts; false if it was only counted.
+    pub fn write_rejected(
+        &mut self,
+        key: &str,
+        payload: &[u8],
+        log_time: u64,
+    ) -> Result<bool, RecordError> {
+        if self.rejected_kept.1 + payload.len() as u64 > rejected::BUDGET {
+            self.rejected_dropped += 1;
+            return Ok(false);
+        }
+        let record = rejected::encode(key, payload);
+        self.write_rejected_record(&record, log_time)?;
+        Ok(true)
+    }
+
+    /// Appends one record of the rejected channel as it is (`recover`).
+    fn write_rejected_record(&mut self, record: &[u8], log_time: u64) -> Result<(), RecordError> {
+        let channel = match self.rejected {
+            Some(c) => c,
+            None => {
+                let schema = self.writer.add_schema(
+                    rejected::SCHEMA,
+                    rejected::ENCODING,
+                    rejected::ABOUT.as_bytes(),
+                )?;
+                let c = self.writer.add_channel(
+                    schema,
+                    rejected::TOPIC,
+                    rejected::ENCODING,
+                    &BTreeMap::new(),
+                )?;
+                *self.rejected.insert(c)
+            }
+        };
+        self.sequenced(channel, record, log_time, log_time)?;
+        self.rejected_kept.0 += 1;
+        self.rejected_kept.1 += record.len() as u64;
+        Ok(())
+    }
+
+    /// Whether `topic` has its channel already.
+    pub fn has_channel(&self, topic: &str) -> bool {
+        self.channels.contains_key(topic)
+    }
+
+    /// Channels so far (the rejected channel aside).
+    pub fn channels(&self) -> usize {
+        self.channels.len()
     }
 
     /// Appends a JSON message of `kind` (see [`json`]) on `topic`.
@@ -124,6 +204,9 @@ impl<W: Write + Seek> Recorder<W> {
     ) -> Result<(), RecordError> {
         let channel = match self.channels.get(topic) {
             Some(&c) => c,
+            None if self.channels.len() >= MAX_CHANNELS => {
+                return Err(RecordError::Channels(topic.to_string()));
+            }
             None => {
                 let (schema, encoding) = match json {
                     None => (self.schema, ENCODING),
@@ -136,6 +219,17 @@ impl<W: Write + Seek> Recorder<W> {
                 c
             }
         };
+        self.sequenced(channel, data, log_time, publish_time)
+    }
+
+    /// Writes on a known channel with the channel's next sequence number.
+    fn sequenced(
+        &mut self,
+        channel: u16,
+        data: &[u8],
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<(), RecordError> {
         let seq = self.sequence.entry(channel).or_insert(0);
         let header = MessageHeader {
             channel_id: channel,
@@ -211,21 +305,20 @@ pub fn check_magic<R: Read>(mut r: R) -> Result<(), RecordError> {
     Ok(())
 }
 
-/// Reads the wire messages of a recording in file order (JSON companion channels are
-/// skipped). Stops with an error at the first damaged record (a truncated file yields
-/// every complete chunk, then the error).
+/// Reads the wire messages of a recording in file order (JSON companion channels and
+/// the rejected channel are skipped). Stops with an error at the first damaged record
+/// (a truncated file yields every complete chunk, then the error).
 pub fn read<R: Read>(r: R) -> impl Iterator<Item = Result<Recorded, RecordError>> {
     read_any(r).filter_map(|m| match m {
-        Ok((m, None)) => Some(Ok(m)),
-        Ok((_, Some(_))) => None,
+        Ok((m, Channel::Wire)) => Some(Ok(m)),
+        Ok(_) => None,
         Err(e) => Some(Err(e)),
     })
 }
 
-/// Every message of a recording, wire and JSON alike: a JSON one comes with its kind.
-pub fn read_any<R: Read>(
-    r: R,
-) -> impl Iterator<Item = Result<(Recorded, Option<JsonKind>), RecordError>> {
+/// Every message of a recording with its channel: a rejected one comes on the key it
+/// was refused on, with its bytes (see [`rejected`]).
+pub fn read_any<R: Read>(r: R) -> impl Iterator<Item = Result<(Recorded, Channel), RecordError>> {
     let mut checked = HashMap::new();
     // No record may declare more than a wire message and its framing: a corrupt length
     // is an error, never an allocation of what it declares.
@@ -241,9 +334,21 @@ pub fn read_any<R: Read>(
                 k
             }
         };
+        let (key, data) = match kind {
+            Channel::Rejected => {
+                let (key, data) = rejected::decode(&m.data).ok_or_else(|| {
+                    RecordError::Foreign(format!(
+                        "a record of {} that is not a key and a message",
+                        rejected::TOPIC
+                    ))
+                })?;
+                (key, data.to_vec())
+            }
+            _ => (m.channel.topic.clone(), m.data.into_owned()),
+        };
         let rec = Recorded {
-            key: m.channel.topic.clone(),
-            data: m.data.into_owned(),
+            key,
+            data,
             log_time: m.log_time,
             publish_time: m.publish_time,
         };
@@ -251,16 +356,27 @@ pub fn read_any<R: Read>(
     })
 }
 
-/// A JSON channel of a known kind, or a wire channel of this version (`None`); anything
-/// else is refused.
-fn check_channel(c: &mcap::Channel<'_>) -> Result<Option<JsonKind>, RecordError> {
+/// A JSON channel of a known kind, the rejected channel, or a wire channel of this
+/// version; anything else is refused.
+fn check_channel(c: &mcap::Channel<'_>) -> Result<Channel, RecordError> {
     if c.message_encoding == scalars::JSON {
         let name = c.schema.as_ref().map_or("", |s| s.name.as_str());
-        return JsonKind::named(name).map(Some).ok_or_else(|| {
+        return JsonKind::named(name).map(Channel::Json).ok_or_else(|| {
             RecordError::Foreign(format!("channel {} has JSON schema {name:?}", c.topic))
         });
     }
-    check_wire_channel(c).map(|()| None)
+    if c.message_encoding == rejected::ENCODING {
+        let schema = c.schema.as_ref().map_or("", |s| s.name.as_str());
+        if c.topic != rejected::TOPIC || schema != rejected::SCHEMA {
+            return Err(RecordError::Foreign(format!(
+                "channel {} of encoding {} has schema {schema:?}",
+                c.topic,
+                rejected::ENCODING
+            )));
+        }
+        return Ok(Channel::Rejected);
+    }
+    check_wire_channel(c).map(|()| Channel::Wire)
 }
 
 /// Refuses channels that are not gran-node wire messages of this version.

@@ -4,7 +4,7 @@
 //! messages (counts, tau range, completeness from the wire audit) and the rewrite of
 //! every readable message into a complete file.
 
-use super::{RecordError, Recorded, Recorder, read, read_any};
+use super::{Channel, RecordError, Recorded, Recorder, read_any};
 use crate::protocol::ledger::{Ledger, Tally};
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Header};
@@ -50,6 +50,9 @@ pub struct Info {
     pub messages: u64,
     /// Payload bytes read.
     pub bytes: u64,
+    /// Records of the rejected channel (messages the recorder refused), and the first
+    /// few of their keys.
+    pub rejected: (u64, Vec<String>),
     /// Why the scan stopped early, if it did (damaged or unfinished file).
     pub damage: Option<String>,
 }
@@ -66,10 +69,17 @@ impl Info {
 /// Scans a recording from start to end (or to the first damage).
 pub fn info<R: Read>(r: R) -> Result<Info, RecordError> {
     let mut info = Info::default();
-    for m in read(r) {
+    for m in read_any(r) {
         match m {
-            Ok(m) => info.add(&m),
-            Err(RecordError::Mcap(e)) if info.messages > 0 => {
+            Ok((m, Channel::Wire)) => info.add(&m),
+            Ok((m, Channel::Rejected)) => {
+                info.rejected.0 += 1;
+                if info.rejected.1.len() < 3 {
+                    info.rejected.1.push(m.key);
+                }
+            }
+            Ok((_, Channel::Json(_))) => {}
+            Err(RecordError::Mcap(e)) if info.messages + info.rejected.0 > 0 => {
                 info.damage = Some(e.to_string());
                 break;
             }
@@ -92,8 +102,11 @@ pub fn recover<R: Read, W: Write + Seek>(
     let mut damage = None;
     for m in read_any(input) {
         match m {
-            Ok((m, None)) => out.write(&m.key, &m.data, m.log_time, m.publish_time)?,
-            Ok((m, Some(kind))) => out.write_json(&m.key, kind, &m.data, m.log_time)?,
+            Ok((m, Channel::Wire)) => out.write(&m.key, &m.data, m.log_time, m.publish_time)?,
+            Ok((m, Channel::Json(kind))) => out.write_json(&m.key, kind, &m.data, m.log_time)?,
+            Ok((m, Channel::Rejected)) => {
+                out.write_rejected(&m.key, &m.data, m.log_time)?;
+            }
             Err(RecordError::Mcap(e)) => {
                 damage = Some(e.to_string());
                 break;
@@ -150,20 +163,25 @@ mod tests {
         r.write_json(key, JsonKind::Image, image, 3).expect("image");
         r.write_json("scalars/a/md/0", JsonKind::Scalars, br#"{"tau":1.0}"#, 4)
             .expect("scalars");
+        r.write_rejected("gran/x/1", b"{}", 5).expect("rejected");
         let full = r.finish().expect("finish").into_inner();
         let mut out = Cursor::new(Vec::new());
         let (saved, damage) = recover(Cursor::new(full), &mut out).expect("recover");
         assert_eq!((saved, damage), (1, None));
-        let got: Vec<(String, Option<JsonKind>)> = read_any(Cursor::new(out.into_inner()))
+        let got: Vec<(String, Channel)> = read_any(Cursor::new(out.into_inner()))
             .map(|m| m.expect("message"))
             .map(|(m, k)| (m.key, k))
             .collect();
         assert_eq!(
             got,
             vec![
-                ("gran/data/a/md/0/status".to_string(), None),
-                (key.to_string(), Some(JsonKind::Image)),
-                ("scalars/a/md/0".to_string(), Some(JsonKind::Scalars)),
+                ("gran/data/a/md/0/status".to_string(), Channel::Wire),
+                (key.to_string(), Channel::Json(JsonKind::Image)),
+                (
+                    "scalars/a/md/0".to_string(),
+                    Channel::Json(JsonKind::Scalars)
+                ),
+                ("gran/x/1".to_string(), Channel::Rejected),
             ]
         );
     }

@@ -1,12 +1,24 @@
 //! Following a submission: the listeners, the array tasks, retries and the verdict.
 //!
 //! Owns: the live part of `gran-node submit` — the router (on `--listen` and loopback),
-//! recorder and analyzer as children, one progress line per change of the task counts,
-//! resubmission of failed tasks (`sbatch --array=K`, up to `--retries`), `scancel` on
-//! Ctrl-C, stopping the listeners once every run has a final task, and the report.
+//! recorder and analyzer as children, the watch of acknowledged run ends on the bus
+//! ([`crate::bus::ends`]), one poll every 2 s judging each run ([`super::attempts`]),
+//! resubmission of failed tasks (`sbatch --array=K`, up to `--retries`, the superseded
+//! attempt cancelled), one progress line per change of the counts, `scancel` on Ctrl-C,
+//! stopping the listeners once every run has its fate, and the report.
+//!
+//! `kill -9` of `submit` (or the OOM killer): its router, recorder and analyzer get
+//! SIGINT from the kernel (a parent-death signal), so the recording is closed whole;
+//! the Slurm jobs stay queued, and each of their engines fails within its `--rejoin`
+//! time (30 s) of finding no router: nothing hangs, and `scancel -n gran-SCENE` clears
+//! what is left.
 
 use super::SubmitArgs;
+use super::attempts::{Attempts, Next, Slurm};
+use super::script::{self, Common};
 use super::slurm::{self, Task};
+use crate::bus::ends::Ends;
+use crate::bus::transport::{Mode, TransportArgs};
 use crate::config::Scene;
 use crate::node::children::Children;
 use crate::node::run::{RunFate, exit_code, failure_lines, incomplete_runs, wait_port};
@@ -17,22 +29,19 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-/// One run: its scene, the job ids of its attempts, and its newest task state.
-struct Attempts {
-    scene: usize,
-    index: u32,
-    jobs: Vec<u64>,
-    last: Option<Task>,
-}
-
 fn text(p: &Path) -> anyhow::Result<&str> {
     p.to_str()
         .with_context(|| format!("{} is not UTF-8", p.display()))
 }
 
 /// Starts the router and the two listeners (with no `--runs`: a killed attempt's lost
-/// engine must not count as its run's end; `submit` stops them itself); their child ids.
-fn listeners(a: &SubmitArgs, kids: &mut Children, tls: Option<&Path>) -> anyhow::Result<[u32; 3]> {
+/// engine must not count as its run's end; `submit` stops them itself); their child ids
+/// and the router's loopback endpoint.
+fn listeners(
+    a: &SubmitArgs,
+    kids: &mut Children,
+    tls: Option<&Path>,
+) -> anyhow::Result<([u32; 3], String)> {
     let logs = a.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let port = std::net::TcpListener::bind("127.0.0.1:0")?
@@ -66,7 +75,29 @@ fn listeners(a: &SubmitArgs, kids: &mut Children, tls: Option<&Path>) -> anyhow:
     let analysis = a.out.join("analysis");
     let an = owned(&["analyze", "--out", text(&analysis)?, "--connect", &local]);
     let an = start(kids, an, "analyzer", "analyze.log")?;
-    Ok([router, rec, an])
+    Ok(([router, rec, an], local))
+}
+
+/// This process's own session on the router at `local` (with TLS, the recorder's
+/// login, which may hear every key) and its watch of the suite's run ends.
+fn watch_ends(
+    local: &str,
+    tls: Option<&Path>,
+    scenes: &[Scene],
+) -> anyhow::Result<(crate::bus::Session, Ends)> {
+    let t = TransportArgs {
+        connect: vec![local.to_string()],
+        config: tls.map(|d| d.join("recorder-tls.json5")),
+        ..Default::default()
+    };
+    let session = t.open(Mode::Client)?;
+    let keys: Vec<_> = scenes
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| (0..s.runs).filter_map(move |i| Attempts::new(k, i, 0).key(scenes)))
+        .collect();
+    let ends = Ends::watch(&session, &keys)?;
+    Ok((session, ends))
 }
 
 /// Runs the submission; see the module doc.
@@ -74,27 +105,42 @@ pub fn run(
     a: &SubmitArgs,
     scenes: &[Scene],
     scripts: &[PathBuf],
+    common: &Common<'_>,
     tls: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
+    stop.hangup_log(a.out.join("logs").join("submit.log"));
     let started = Instant::now();
     let mut kids = Children::default();
-    let [router, rec, an] = listeners(a, &mut kids, tls)?;
+    let ([router, rec, an], local) = listeners(a, &mut kids, tls)?;
+    let (session, ends) = watch_ends(&local, tls, scenes)?;
     let mut runs = Vec::new();
-    let followed = submit_all(scenes, scripts, &mut runs)
-        .and_then(|()| follow(a, scenes, scripts, &mut runs, &stop));
-    let all_jobs = |runs: &[Attempts]| runs.iter().flat_map(|r| r.jobs.clone()).collect::<Vec<_>>();
+    let job = Jobs {
+        scenes,
+        scripts,
+        common,
+    };
+    let followed =
+        submit_all(&job, &mut runs).and_then(|()| follow(a, &job, &ends, &mut runs, &stop));
+    let open = |runs: &[Attempts]| -> Vec<String> {
+        runs.iter()
+            .filter(|r| r.fate.is_none())
+            .map(Attempts::task_id)
+            .collect()
+    };
     let interrupted = match followed {
         Ok(i) => i,
         Err(e) => {
             // Nothing is left queued behind an error (the listeners stop as `kids` drops).
-            slurm::scancel(&all_jobs(&runs));
+            cancel(&open(&runs));
             return Err(e.context("gran-node submit stopped; its Slurm jobs were cancelled"));
         }
     };
     if interrupted {
-        slurm::scancel(&all_jobs(&runs));
+        cancel(&open(&runs));
     }
+    drop(ends);
+    crate::bus::close(&session);
     // A task ends only after both listeners acknowledged its run's end (`--wait-for`):
     // everything is in; stop them (SIGINT: they write their files and exit). Their exit
     // codes speak of every copy, the killed attempts too; what counts is the copy used,
@@ -118,31 +164,47 @@ pub fn run(
     )
 }
 
+/// Cancels tasks; a failure is named (the tasks may still be queued).
+fn cancel(ids: &[String]) {
+    if let Err(e) = slurm::scancel(ids) {
+        eprintln!(
+            "gran-node submit: could not cancel {}: {e:#}",
+            ids.join(" ")
+        );
+    }
+}
+
+/// What a (re)submission needs: the scenes, their scripts, the shared directives.
+struct Jobs<'a> {
+    scenes: &'a [Scene],
+    scripts: &'a [PathBuf],
+    common: &'a Common<'a>,
+}
+
+impl Jobs<'_> {
+    /// Submits scene `k`'s script, all of its array or only index `only`.
+    fn submit(&self, k: usize, only: Option<u32>) -> anyhow::Result<u64> {
+        let only = only.map(|i| i.to_string());
+        let d = script::directives(&self.scenes[k], self.common, only.as_deref());
+        slurm::sbatch(&self.scripts[k], &d)
+    }
+}
+
 /// Submits every scene's script; each run's first attempt into `runs`.
-fn submit_all(
-    scenes: &[Scene],
-    scripts: &[PathBuf],
-    runs: &mut Vec<Attempts>,
-) -> anyhow::Result<()> {
-    for (k, (s, p)) in scenes.iter().zip(scripts).enumerate() {
-        let id = slurm::sbatch(p, None)?;
+fn submit_all(job: &Jobs<'_>, runs: &mut Vec<Attempts>) -> anyhow::Result<()> {
+    for (k, s) in job.scenes.iter().enumerate() {
+        let id = job.submit(k, None)?;
         eprintln!("gran-node submit: {} ({} runs): job {id}", s.name, s.runs);
-        runs.extend((0..s.runs).map(|index| Attempts {
-            scene: k,
-            index,
-            jobs: vec![id],
-            last: None,
-        }));
+        runs.extend((0..s.runs).map(|index| Attempts::new(k, index, id)));
     }
     Ok(())
 }
 
-/// Polls Slurm until every run's newest attempt has finished and no retry is left to
-/// make; true if interrupted.
+/// Polls until every run has its fate; true if interrupted.
 fn follow(
     a: &SubmitArgs,
-    scenes: &[Scene],
-    scripts: &[PathBuf],
+    job: &Jobs<'_>,
+    ends: &Ends,
     runs: &mut [Attempts],
     stop: &Stop,
 ) -> anyhow::Result<bool> {
@@ -151,53 +213,62 @@ fn follow(
         if stop.requested() {
             return Ok(true);
         }
-        let mut states: BTreeMap<u64, Vec<Task>> = BTreeMap::new();
-        for r in runs.iter_mut() {
-            let Some(&job) = r.jobs.last() else { continue };
-            let tasks = match states.entry(job) {
+        let mut asked: BTreeMap<u64, Option<Vec<Task>>> = BTreeMap::new();
+        for r in runs.iter_mut().filter(|r| r.fate.is_none()) {
+            let newest = r.jobs.last().copied().unwrap_or(0);
+            let known = match asked.entry(newest) {
                 std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                std::collections::btree_map::Entry::Vacant(e) => e.insert(slurm::tasks(job)?),
+                std::collections::btree_map::Entry::Vacant(e) => e.insert(slurm::tasks(newest)?),
             };
-            if let Some(t) = tasks.iter().find(|t| t.index == r.index) {
-                r.last = Some(t.clone());
+            let said = match known.as_deref() {
+                Some(tasks) => Slurm::Tasks(tasks),
+                None => Slurm::Forgotten(slurm::accounted(newest, r.index)),
+            };
+            let bus = r.key(job.scenes).and_then(|rk| ends.outcome(&rk));
+            if let Next::Resubmit = r.judge(bus, said, Instant::now()) {
+                retry(a, job, r)?;
             }
         }
-        let mut open = false;
-        for r in runs.iter_mut() {
-            match &r.last {
-                Some(t) if t.finished() && !t.succeeded() && r.jobs.len() <= a.retries as usize => {
-                    let s = &scenes[r.scene];
-                    eprintln!(
-                        "gran-node submit: run {}/{}/{}: Slurm task {}_{} ended {} (exit {}); resubmitting (attempt {} of {})",
-                        s.name,
-                        s.engine,
-                        r.index,
-                        r.jobs[r.jobs.len() - 1],
-                        r.index,
-                        t.state,
-                        t.exit,
-                        r.jobs.len() + 1,
-                        a.retries + 1
-                    );
-                    let id = slurm::sbatch(&scripts[r.scene], Some(&r.index.to_string()))?;
-                    r.jobs.push(id);
-                    r.last = None;
-                    open = true;
-                }
-                Some(t) if t.finished() => {}
-                _ => open = true,
-            }
-        }
-        let line = progress(runs, scenes, &newest_tau(&a.out.join("logs/analyze.log")));
+        let line = progress(
+            runs,
+            job.scenes,
+            &newest_tau(&a.out.join("logs/analyze.log")),
+        );
         if line != shown {
             eprintln!("gran-node submit: {line}");
             shown = line;
         }
-        if !open {
+        if runs.iter().all(|r| r.fate.is_some()) {
             return Ok(false);
         }
         std::thread::sleep(Duration::from_secs(2));
     }
+}
+
+/// Resubmits run `r` while retries last (cancelling the attempt it supersedes, which
+/// Slurm might still requeue), else seals its failure.
+fn retry(a: &SubmitArgs, job: &Jobs<'_>, r: &mut Attempts) -> anyhow::Result<()> {
+    if r.jobs.len() > a.retries as usize {
+        r.failed();
+        return Ok(());
+    }
+    let (state, exit) = r.last.as_ref().map_or((String::new(), String::new()), |t| {
+        (t.state.clone(), t.exit.clone())
+    });
+    eprintln!(
+        "gran-node submit: run {}: Slurm task {} ended {state} (exit {exit}); resubmitting \
+         (attempt {} of {})",
+        r.name(job.scenes),
+        r.task_id(),
+        r.jobs.len() + 1,
+        a.retries + 1
+    );
+    if r.last.as_ref().map(Task::phase) == Some(slurm::Phase::MayRequeue) {
+        cancel(&[r.task_id()]);
+    }
+    let id = job.submit(r.scene, Some(r.index))?;
+    r.resubmitted(id);
+    Ok(())
 }
 
 /// The newest tau of each run (`scene/engine/K`) in the live analyzer's status lines
@@ -235,17 +306,17 @@ fn progress(runs: &[Attempts], scenes: &[Scene], tau: &BTreeMap<String, f64>) ->
     let mut slowest = f64::INFINITY;
     let mut c = [0usize; 4];
     for r in runs {
-        if r.last.as_ref().is_some_and(|t| t.state == "RUNNING") {
-            let s = &scenes[r.scene];
-            let key = format!("{}/{}/{}", s.name, s.engine, r.index);
+        let running = r.last.as_ref().is_some_and(|t| t.state == "RUNNING");
+        if running && r.fate.is_none() {
+            let key = r.name(scenes);
             slowest = slowest.min(tau.get(&key).copied().unwrap_or(f64::NEG_INFINITY));
         }
-        let k = match &r.last {
-            None => 0,
-            Some(t) if t.state == "PENDING" => 0,
-            Some(t) if !t.finished() => 1,
-            Some(t) if t.succeeded() => 2,
-            Some(_) => 3,
+        let k = match (&r.fate, &r.last) {
+            (Some(RunFate::Failed(_)), _) => 3,
+            (Some(_), _) => 2,
+            (None, None) => 0,
+            (None, Some(t)) if t.state == "PENDING" => 0,
+            (None, Some(_)) => 1,
         };
         c[k] += 1;
     }
@@ -270,26 +341,10 @@ fn report(
     let fates: Vec<(String, RunFate)> = runs
         .iter()
         .map(|r| {
-            let s = &scenes[r.scene];
-            let name = format!("{}/{}/{}", s.name, s.engine, r.index);
-            let job = r.jobs.last().copied().unwrap_or(0);
-            let fate = match &r.last {
-                Some(t) if t.succeeded() && t.exit == "3:0" => RunFate::Collapsed,
-                Some(t) if t.succeeded() => RunFate::Completed,
-                Some(t) => RunFate::Failed(format!(
-                    "Slurm task {job}_{} ended {} (exit {}) after {} attempt(s); log {}",
-                    r.index,
-                    t.state,
-                    t.exit,
-                    r.jobs.len(),
-                    t.log
-                )),
-                None => RunFate::Failed(format!(
-                    "Slurm task {job}_{} never reported a state",
-                    r.index
-                )),
-            };
-            (name, fate)
+            let fate = r.fate.clone().unwrap_or_else(|| {
+                RunFate::Failed(format!("Slurm task {} was still open", r.task_id()))
+            });
+            (r.name(scenes), fate)
         })
         .collect();
     let incomplete = incomplete_runs(&a.out.join("analysis"));

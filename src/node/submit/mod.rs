@@ -1,15 +1,18 @@
 //! `gran-node submit`: a suite as Slurm job arrays, with the bus spanning the nodes.
 //!
-//! Owns: the submitting side. It checks `--listen` (a concrete address the compute nodes
-//! can reach), writes one batch script per scene ([`script`]), and (unless `--dry-run`)
-//! starts the router (on `--listen` and on loopback), the recorder and the live analyzer
-//! as `gran-node run` does, submits the scripts with `sbatch --parsable`, follows every
-//! array task through `scontrol` ([`slurm`]), resubmits a failed task up to `--retries`
-//! times (the seed fixes the run, so a retry sends the same bodies; the analysis uses the
-//! complete copy), and at the end writes the report and one line per task that failed for
-//! good, with Slurm's state, exit code and log. Ctrl-C cancels the jobs and keeps the
-//! recording.
+//! Owns: the submitting side. It checks its input before anything is queued (`--listen`
+//! parsed as an address the compute nodes can reach, never an unspecified one; no
+//! `--sbatch-arg` with a newline), writes one batch script per scene ([`script`]), and
+//! (unless `--dry-run`) starts the router (on `--listen` and on loopback), the recorder
+//! and the live analyzer as `gran-node run` does, submits the scripts with `sbatch
+//! --parsable` (every directive on its command line), judges every run by what the bus
+//! saw and asks Slurm only about the rest ([`attempts`]), resubmits a failed task up to
+//! `--retries` times (the seed fixes the run, so a retry sends the same bodies; the
+//! analysis uses the complete copy), and at the end writes the report and one line per
+//! task that failed for good, with Slurm's state, exit code and log. Ctrl-C cancels the
+//! jobs and keeps the recording.
 
+mod attempts;
 mod follow;
 pub mod script;
 pub mod slurm;
@@ -39,8 +42,9 @@ pub struct SubmitArgs {
     /// One more `#SBATCH ARG` line in every script (repeatable), e.g. --sbatch-arg=--time=10.
     #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
     sbatch_args: Vec<String>,
-    /// Resubmissions of a failed task.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    /// Resubmissions of a failed task (at most 6: with the first attempt, below the
+    /// listeners' bound of 8 copies of one run).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = retries)]
     retries: u32,
     /// TLS: the folder `nodes/zenoh/make-certs.sh DIR HOST...` wrote (its router,
     /// recorder, analyzer and engine configs are used; --listen must then be tls/).
@@ -51,8 +55,28 @@ pub struct SubmitArgs {
     dry_run: bool,
 }
 
-/// Refuses an endpoint the compute nodes cannot be told to reach.
+/// Most resubmissions of one task: every attempt is a copy of its run, and the
+/// listeners keep at most [`crate::protocol::ledger::MAX_COPIES`] copies, one of them
+/// left for a stray producer.
+pub const MAX_RETRIES: u32 = crate::protocol::ledger::MAX_COPIES as u32 - 2;
+
+fn retries(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if n <= MAX_RETRIES => Ok(n),
+        Ok(n) => Err(format!(
+            "{n} is more than {MAX_RETRIES}: every attempt is a copy of its run, and the \
+             listeners keep at most {} copies of one run",
+            crate::protocol::ledger::MAX_COPIES
+        )),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
+}
+
+/// Refuses an endpoint the compute nodes cannot be told to reach: the host is parsed
+/// as an address (or resolved, as the router will), and any unspecified address —
+/// `0.0.0.0`, `::`, `0`, `[0:0:0:0:0:0:0:0]` and the like — is refused.
 pub fn check_listen(ep: &str) -> Result<(), BadInput> {
+    use std::net::ToSocketAddrs;
     let bad = |why: &str| BadInput(format!("--listen {ep:?}: {why}"));
     let (proto, addr) = ep
         .split_once('/')
@@ -61,16 +85,44 @@ pub fn check_listen(ep: &str) -> Result<(), BadInput> {
         return Err(bad("the protocol must be tcp or tls"));
     }
     let (host, port) = addr.rsplit_once(':').ok_or_else(|| bad("no port"))?;
-    if port.parse::<u16>().map_or(true, |p| p == 0) {
-        return Err(bad("the port must be a number from 1 to 65535"));
+    let port = match port.parse::<u16>() {
+        Ok(p) if p > 0 => p,
+        _ => return Err(bad("the port must be a number from 1 to 65535")),
+    };
+    let host = match host.strip_prefix('[') {
+        Some(h) => h
+            .strip_suffix(']')
+            .ok_or_else(|| bad("an IPv6 address in [ ] lacks its ]"))?,
+        None => host,
+    };
+    if host.is_empty() || host.contains('#') {
+        return Err(bad("no host"));
     }
-    let host = host.trim_start_matches('[').trim_end_matches(']');
-    if host.is_empty() || host == "0.0.0.0" || host == "::" {
+    let addrs: Vec<_> = match host.parse::<std::net::IpAddr>() {
+        Ok(ip) => vec![ip],
+        Err(_) => (host, port)
+            .to_socket_addrs()
+            .map_err(|e| bad(&format!("{host} does not resolve here: {e}")))?
+            .map(|a| a.ip())
+            .collect(),
+    };
+    if addrs.iter().any(|ip| ip.to_canonical().is_unspecified()) {
         return Err(bad(
-            "a wildcard address cannot be handed to compute nodes: name the address they reach",
+            "an unspecified (wildcard) address cannot be handed to compute nodes: name the \
+             address they reach",
         ));
     }
     Ok(())
+}
+
+/// Refuses an `--sbatch-arg` that could not be one argument of `sbatch`.
+fn check_sbatch_args(args: &[String]) -> Result<(), BadInput> {
+    match args.iter().find(|a| a.contains(['\n', '\r', '\0'])) {
+        Some(a) => Err(BadInput(format!(
+            "--sbatch-arg {a:?}: a newline (or NUL) cannot be part of one sbatch option"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// A scene with its file made absolute (the tasks run elsewhere).
@@ -83,12 +135,11 @@ fn absolute(mut s: Scene) -> anyhow::Result<Scene> {
 /// Runs `gran-node submit`.
 pub fn main(a: &SubmitArgs) -> anyhow::Result<ExitCode> {
     check_listen(&a.listen)?;
-    let mut scenes = Vec::new();
-    for p in &a.scenes {
-        for s in crate::config::load_scenes(p)? {
-            scenes.push(absolute(s)?);
-        }
-    }
+    check_sbatch_args(&a.sbatch_args)?;
+    let scenes = crate::config::load_all(&a.scenes)?
+        .into_iter()
+        .map(absolute)
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let slurm_dir = a.out.join("slurm");
     std::fs::create_dir_all(slurm_dir.join("logs"))
         .with_context(|| format!("creating {}", slurm_dir.display()))?;
@@ -108,7 +159,7 @@ pub fn main(a: &SubmitArgs) -> anyhow::Result<ExitCode> {
     let mut scripts = Vec::new();
     for s in &scenes {
         let p = slurm_dir.join(format!("{}.sbatch", s.name));
-        std::fs::write(&p, script::sbatch(s, &common))
+        std::fs::write(&p, script::sbatch(s, &common, &p))
             .with_context(|| format!("writing {}", p.display()))?;
         scripts.push(p);
     }
@@ -116,12 +167,20 @@ pub fn main(a: &SubmitArgs) -> anyhow::Result<ExitCode> {
         println!(
             "# gran-node submit --dry-run: the router, recorder and analyzer would start here, then:"
         );
-        for p in &scripts {
-            println!("sbatch --parsable {}", p.display());
+        for (s, p) in scenes.iter().zip(&scripts) {
+            let args: Vec<String> = script::directives(s, &common, None)
+                .iter()
+                .map(|d| script::quote(d))
+                .collect();
+            println!(
+                "sbatch --parsable {} {}",
+                args.join(" "),
+                script::quote(&p.to_string_lossy())
+            );
         }
         return Ok(ExitCode::SUCCESS);
     }
-    follow::run(a, &scenes, &scripts, tls.as_deref())
+    follow::run(a, &scenes, &scripts, &common, tls.as_deref())
 }
 
 /// The TLS folder, absolute and holding the four configs; it and `--listen` agree.

@@ -1,10 +1,14 @@
 //! The Slurm batch scripts of `gran-node submit`: one job array per scene.
 //!
-//! Owns: the text of `DIR/slurm/<scene>.sbatch` — the array over the scene's runs, CPUs per
-//! task (1 for MD, `--dsmc-cpus` for DSMC, which runs `--threads $SLURM_CPUS_PER_TASK`),
-//! the log path, the user's `#SBATCH` lines, and the engine command with absolute paths
-//! (a shared filesystem is assumed) that connects to the submitting host's router and
-//! waits for its recorder and analyzer.
+//! Owns: the text of `DIR/slurm/<scene>.sbatch` (the engine command with absolute, shell-
+//! quoted paths — a shared filesystem is assumed — that connects to the submitting
+//! host's router and waits for its recorder and analyzer) and the `sbatch` directives
+//! of each scene: the array over its runs, CPUs per task (1 for MD, `--dsmc-cpus` for
+//! DSMC, which runs `--threads $SLURM_CPUS_PER_TASK`), job name, log path and the
+//! user's `--sbatch-arg`s. Directives go on the `sbatch` command line, never into
+//! `#SBATCH` lines: argv needs no quoting, while sbatch splits `#SBATCH` lines on
+//! blanks (a log path with a space) and a value holding a newline would become a line
+//! of shell. The script says in a comment how it was submitted.
 
 use crate::config::{EngineKind, Scene};
 use std::path::Path;
@@ -19,42 +23,59 @@ pub struct Common<'a> {
     pub slurm_dir: &'a Path,
     /// CPUs per DSMC task.
     pub dsmc_cpus: u32,
-    /// Extra `#SBATCH` lines, verbatim after `#SBATCH `.
+    /// Extra `sbatch` options, each one argument (`--time=10`).
     pub sbatch_args: &'a [String],
     /// A Zenoh config file for the engines (TLS), absolute.
     pub config: Option<&'a Path>,
 }
 
 /// Single-quotes `s` for the shell.
-fn quote(s: &str) -> String {
+pub fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 
-/// The batch script of `scene` (whose file is `scene.path`, absolute).
-pub fn sbatch(scene: &Scene, c: &Common) -> String {
-    let (engine, cpus) = match scene.engine {
-        EngineKind::Md => ("md", 1),
-        EngineKind::Dsmc => ("dsmc", c.dsmc_cpus.max(1)),
+/// The `sbatch` options of `scene`'s array (before the script's path), `array`
+/// narrowing it to some indices (a resubmission).
+pub fn directives(scene: &Scene, c: &Common, array: Option<&str>) -> Vec<String> {
+    let cpus = match scene.engine {
+        EngineKind::Md => 1,
+        EngineKind::Dsmc => c.dsmc_cpus.max(1),
     };
     let log = c
         .slurm_dir
         .join("logs")
         .join(format!("{}-%A_%a.out", scene.name));
+    let all = format!("0-{}", scene.runs.saturating_sub(1));
+    let mut d = vec![
+        format!("--job-name=gran-{}", scene.name),
+        format!("--array={}", array.unwrap_or(&all)),
+        "--ntasks=1".to_string(),
+        format!("--cpus-per-task={cpus}"),
+        format!("--output={}", log.display()),
+    ];
+    d.extend(c.sbatch_args.iter().cloned());
+    d
+}
+
+/// The batch script of `scene` (whose file is `scene.path`, absolute).
+pub fn sbatch(scene: &Scene, c: &Common, script: &Path) -> String {
+    let engine = scene.engine.as_str();
+    let submit: Vec<String> = ["sbatch", "--parsable"]
+        .into_iter()
+        .map(String::from)
+        .chain(directives(scene, c, None))
+        .chain([script.to_string_lossy().into_owned()])
+        .map(|a| quote(&a))
+        .collect();
     let mut s = format!(
         "#!/bin/bash\n\
          # gran-node submit: scene {name} ({engine}), runs 0..{last}, one array task per run.\n\
-         #SBATCH --job-name=gran-{name}\n\
-         #SBATCH --array=0-{last}\n\
-         #SBATCH --ntasks=1\n\
-         #SBATCH --cpus-per-task={cpus}\n\
-         #SBATCH --output={log}\n",
+         # Submitted with its directives on the command line (none in this file):\n\
+         # {submit}\n",
         name = scene.name,
         last = scene.runs.saturating_sub(1),
-        log = log.display(),
+        submit = submit.join(" ").replace('\n', " "),
     );
-    for a in c.sbatch_args {
-        s += &format!("#SBATCH {a}\n");
-    }
     let mut cmd = vec![
         quote(&c.binary.to_string_lossy()),
         engine.to_string(),

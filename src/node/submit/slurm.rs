@@ -1,8 +1,11 @@
 //! The Slurm commands `gran-node submit` runs, and what it reads back from them.
 //!
-//! Owns: `sbatch --parsable` (the job id), `scontrol show job -o` (one record per array
-//! task, or one for a range of pending tasks: task ids, state, exit code, log path) and
-//! `scancel`. Slurm's own words are kept: a task's state is Slurm's `JobState`.
+//! Owns: `sbatch --parsable` (the job id; every directive on its command line),
+//! `scontrol show job -o` (one record per array task, or one for a range of pending
+//! tasks), `sacct` (what accounting remembers of a task Slurm's controller has
+//! forgotten: `MinJobAge`, 300 s by default, after it ended), `scancel`, and what each
+//! Slurm state means to a submission. Slurm's own words are kept: a task's state is
+//! Slurm's `JobState`.
 
 use anyhow::{Context, bail};
 use std::path::Path;
@@ -21,24 +24,39 @@ pub struct Task {
     pub log: String,
 }
 
+/// What a task's state means to a submission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Waiting or running (or being requeued): follow it.
+    Active,
+    /// Ended in a state after which Slurm itself may requeue it (NODE_FAIL, PREEMPTED,
+    /// ...): wait for that a while before resubmitting.
+    MayRequeue,
+    /// Over, whatever the bus says of its run.
+    Over,
+}
+
 impl Task {
-    /// Whether Slurm is done with it.
-    pub fn finished(&self) -> bool {
-        !matches!(
-            self.state.as_str(),
-            "PENDING"
-                | "RUNNING"
-                | "CONFIGURING"
-                | "COMPLETING"
-                | "SUSPENDED"
-                | "REQUEUED"
-                | "RESIZING"
-        )
+    /// What its state means (an unknown state counts as over).
+    pub fn phase(&self) -> Phase {
+        match self.state.as_str() {
+            "PENDING" | "RUNNING" | "CONFIGURING" | "COMPLETING" | "SUSPENDED" | "REQUEUED"
+            | "RESIZING" | "SIGNALING" | "STAGE_OUT" | "STOPPED" | "RESV_DEL_HOLD" => Phase::Active,
+            "NODE_FAIL" | "PREEMPTED" | "BOOT_FAIL" | "REQUEUE_HOLD" | "REQUEUE_FED" => {
+                Phase::MayRequeue
+            }
+            _ => Phase::Over,
+        }
     }
 
-    /// Whether it ended well: COMPLETED with exit 0, or 3 (inelastic collapse, a result).
-    pub fn succeeded(&self) -> bool {
-        self.state == "COMPLETED" && matches!(self.exit.as_str(), "0:0" | "3:0")
+    /// Slurm's own view that it ended well: exit 0, or 3 (inelastic collapse: Slurm
+    /// records a batch script that exits 3 as FAILED with `3:0`).
+    pub fn exited(&self) -> Option<u8> {
+        match (self.state.as_str(), self.exit.as_str()) {
+            ("COMPLETED", "0:0") => Some(0),
+            ("COMPLETED" | "FAILED", "3:0") => Some(3),
+            _ => None,
+        }
     }
 }
 
@@ -52,46 +70,77 @@ fn run(cmd: &mut Command, what: &str) -> anyhow::Result<String> {
     Ok(String::from_utf8_lossy(&o.stdout).into_owned())
 }
 
-/// Submits `script` (optionally only `array` indices); the job id.
-pub fn sbatch(script: &Path, array: Option<&str>) -> anyhow::Result<u64> {
+/// Submits `script` with the options `directives`; the job id.
+pub fn sbatch(script: &Path, directives: &[String]) -> anyhow::Result<u64> {
     let mut c = Command::new("sbatch");
-    c.arg("--parsable");
-    if let Some(a) = array {
-        c.arg(format!("--array={a}"));
-    }
+    c.arg("--parsable").args(directives);
     let out = run(c.arg(script), &format!("sbatch {}", script.display()))?;
     let id = out.trim().split(';').next().unwrap_or("");
     id.parse()
         .with_context(|| format!("sbatch {}: unexpected answer {out:?}", script.display()))
 }
 
-/// `sbatch --test-only`: whether Slurm would accept `script`.
-pub fn test_only(script: &Path) -> anyhow::Result<()> {
+/// `sbatch --test-only`: whether Slurm would accept `script` with `directives`.
+pub fn test_only(script: &Path, directives: &[String]) -> anyhow::Result<()> {
     let mut c = Command::new("sbatch");
+    c.arg("--test-only").args(directives).arg(script);
+    run(&mut c, &format!("sbatch --test-only {}", script.display())).map(|_| ())
+}
+
+/// What Slurm knows of the tasks of array job `id`: `None` when its controller has
+/// forgotten the job (purged after `MinJobAge`; then see [`accounted`]).
+pub fn tasks(id: u64) -> anyhow::Result<Option<Vec<Task>>> {
+    let o = Command::new("scontrol")
+        .args(["show", "job", "-o", &id.to_string()])
+        .output()
+        .context("running scontrol (is Slurm installed?)")?;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        if err.contains("Invalid job id") {
+            return Ok(None);
+        }
+        bail!("scontrol show job {id}: {}", err.trim());
+    }
+    let out = String::from_utf8_lossy(&o.stdout);
+    Ok(Some(out.lines().flat_map(parse_record).collect()))
+}
+
+/// What accounting remembers of task `index` of job `id`, if accounting is kept.
+pub fn accounted(id: u64, index: u32) -> Option<Task> {
+    let o = Command::new("sacct")
+        .args(["-n", "-P", "-X", "-o", "JobID,State,ExitCode", "-j"])
+        .arg(format!("{id}_{index}"))
+        .output()
+        .ok()?;
+    if !o.status.success() {
+        return None;
+    }
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("{id}_{index}|")))?;
+    let mut f = line.split('|');
+    let (_, state, exit) = (f.next()?, f.next()?, f.next()?);
+    // "CANCELLED by 0": the state is the first word.
+    let state = state.split_whitespace().next()?.to_string();
+    Some(Task {
+        index,
+        state,
+        exit: exit.to_string(),
+        log: String::new(),
+    })
+}
+
+/// Cancels the given jobs or tasks (`12` or `12_3`); a failure is an error naming them.
+pub fn scancel(ids: &[String]) -> anyhow::Result<()> {
+    if ids.is_empty() {
+        return Ok(());
+    }
     run(
-        c.arg("--test-only").arg(script),
-        &format!("sbatch --test-only {}", script.display()),
+        Command::new("scancel").args(ids),
+        &format!("scancel {}", ids.join(" ")),
     )
     .map(|_| ())
-}
-
-/// The tasks of array job `id`.
-pub fn tasks(id: u64) -> anyhow::Result<Vec<Task>> {
-    let out = run(
-        Command::new("scontrol").args(["show", "job", "-o", &id.to_string()]),
-        &format!("scontrol show job {id}"),
-    )?;
-    Ok(out.lines().flat_map(parse_record).collect())
-}
-
-/// Cancels jobs.
-pub fn scancel(ids: &[u64]) {
-    if ids.is_empty() {
-        return;
-    }
-    let _ = Command::new("scancel")
-        .args(ids.iter().map(u64::to_string))
-        .output();
 }
 
 /// The tasks of one `scontrol -o` record: `ArrayTaskId` is one index, or for pending
@@ -129,6 +178,17 @@ fn parse_record(line: &str) -> Vec<Task> {
     out
 }
 
+/// A task of index 0 in `state` with `exit`, for tests.
+#[cfg(test)]
+pub(super) fn task(state: &str, exit: &str) -> Task {
+    Task {
+        index: 0,
+        state: state.into(),
+        exit: exit.into(),
+        log: "/logs/x-1_0.out".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,13 +209,19 @@ mod tests {
         let pending = "JobId=2 ArrayJobId=2 ArrayTaskId=0-2,5%4 JobState=PENDING ExitCode=0:0";
         let t = parse_record(pending);
         assert_eq!(t.iter().map(|t| t.index).collect::<Vec<_>>(), [0, 1, 2, 5]);
-        assert!(!t[0].finished() && !t[0].succeeded());
-        let ok = Task {
-            index: 0,
-            state: "COMPLETED".into(),
-            exit: "0:0".into(),
-            log: String::new(),
-        };
-        assert!(ok.finished() && ok.succeeded());
+        assert_eq!(t[0].phase(), Phase::Active);
+    }
+
+    #[test]
+    fn states_mean_what_slurm_does_with_them() {
+        assert_eq!(task("COMPLETED", "0:0").exited(), Some(0));
+        // A batch task exiting 3 is FAILED to Slurm; to gran-node a collapse.
+        assert_eq!(task("FAILED", "3:0").exited(), Some(3));
+        assert_eq!(task("FAILED", "1:0").exited(), None);
+        assert_eq!(task("NODE_FAIL", "0:0").phase(), Phase::MayRequeue);
+        assert_eq!(task("PREEMPTED", "0:15").phase(), Phase::MayRequeue);
+        assert_eq!(task("REQUEUED", "0:0").phase(), Phase::Active);
+        assert_eq!(task("CANCELLED", "0:15").phase(), Phase::Over);
+        assert_eq!(task("SOMETHING_NEW", "0:0").phase(), Phase::Over);
     }
 }

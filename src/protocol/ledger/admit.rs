@@ -1,6 +1,9 @@
 //! Admission: from the bytes on a key to a checked message of one copy, or a rejection.
 
-use super::{Admission, Bounds, Copy, HELD_BUDGET, Ledger, MAX_COPIES, MAX_SEQ, Outcome, Tally};
+use super::{
+    Admission, Bounds, Copy, HELD_BUDGET, Ledger, MAX_AUDITED, MAX_COPIES, MAX_RUN_KEYS, MAX_SEQ,
+    Outcome, Tally,
+};
 use crate::protocol::keys::RunKey;
 use crate::protocol::{self, Body, Header, Kind, RunStart};
 
@@ -39,10 +42,23 @@ impl<T: Tally> Ledger<T> {
         let refuse = |why: String| (h.producer, h.kind.as_str().to_string(), why);
         let known = self.runs.get(&rk);
         let at = known.and_then(|cs| cs.iter().position(|c| c.producer == h.producer));
-        if at.is_none() && known.is_some_and(|cs| cs.len() >= MAX_COPIES) {
-            let why = format!("more than {MAX_COPIES} producers of this run");
+        if known.is_none() && self.runs.len() >= MAX_RUN_KEYS {
+            let why = format!("more than {MAX_RUN_KEYS} run keys");
             return self.reject(key, refuse(why));
         }
+        let evict = match (at, known) {
+            (None, Some(cs)) if cs.len() >= MAX_COPIES => match room(cs) {
+                Some(e) => Some(e),
+                None => {
+                    let why = format!(
+                        "more than {MAX_COPIES} producers of this run, none of them evictable \
+                         (each has a run start and is running or whole)"
+                    );
+                    return self.reject(key, refuse(why));
+                }
+            },
+            _ => None,
+        };
         // Checked before anything is kept: a rejected message makes no copy, and no
         // entry for a run key never seen.
         let fresh = Copy::new(h.producer);
@@ -60,12 +76,16 @@ impl<T: Tally> Ledger<T> {
         if let Err(why) = fits(check, &b, self.held) {
             return self.reject(key, refuse(why));
         }
+        if self.audited >= MAX_AUDITED {
+            let why = format!("the listener audits {MAX_AUDITED} messages already");
+            return self.reject(key, refuse(why));
+        }
+        let mut line = evict.map(|(i, why)| self.evict(&rk, i, why, h.producer));
         let copies = self.runs.entry(rk.clone()).or_default();
-        let mut line = None;
         let at = match at {
             Some(at) => at,
             None => {
-                if let Some(first) = copies.first() {
+                if let (None, Some(first)) = (&line, copies.first()) {
                     line = Some(another_copy(&rk, first.producer, h.producer));
                 }
                 copies.push(fresh);
@@ -75,6 +95,7 @@ impl<T: Tally> Ledger<T> {
         let held_before = self.held;
         let copy = &mut copies[at];
         copy.tally.audit_mut().add(&h, &b, raw);
+        self.audited += 1;
         if let Body::RunStart(s) = &b {
             copy.bounds = Some(Bounds::of(s));
             copy.start = Some(s.clone());
@@ -98,6 +119,24 @@ impl<T: Tally> Ledger<T> {
         }
     }
 
+    /// Drops copy `i` of `rk` (evictable for `why`) to make room for `producer`; the
+    /// line that says so.
+    fn evict(&mut self, rk: &RunKey, i: usize, why: &str, producer: u64) -> String {
+        let Some(copies) = self.runs.get_mut(rk) else {
+            return String::new();
+        };
+        let gone = copies.remove(i);
+        self.held -= gone.held;
+        self.audited -= gone.tally.audit().seen();
+        let line = format!(
+            "run {}/{}/{}: {MAX_COPIES} producers already; evicted the copy of producer \
+             {:016x} ({why}) for producer {producer:016x}",
+            rk.scene, rk.engine, rk.run, gone.producer
+        );
+        self.evicted.push(line.clone());
+        line
+    }
+
     fn reject(&mut self, key: &str, (producer, kind, why): Refusal) -> Admission {
         Admission {
             line: self.rejects.note(key, producer, &kind, &why),
@@ -112,12 +151,33 @@ impl<T: Tally> Ledger<T> {
             Some(copies) => copies
                 .iter_mut()
                 .filter(|c| c.tally.audit().end.is_none())
-                .for_each(|c| c.tally.set_lost()),
+                .for_each(|c| {
+                    c.lost = true;
+                    c.tally.set_lost();
+                }),
             None => {
                 self.lost_unseen.insert(rk.clone());
             }
         }
         self.ended.insert(rk.clone())
+    }
+
+    /// Counts and maybe names a message on `key` that no plane takes (a foreign key,
+    /// or a result of a run never seen): the line to print, if it is to be named.
+    pub fn refuse(&mut self, key: &str, what: &str, why: &str) -> Option<String> {
+        self.rejects.note(key, 0, what, why)
+    }
+
+    /// Whether any copy of `rk` was admitted.
+    pub fn knows(&self, rk: &RunKey) -> bool {
+        self.runs.contains_key(rk)
+    }
+
+    /// Whether any run of `scene`/`engine` was admitted.
+    pub fn knows_group(&self, scene: &str, engine: &str) -> bool {
+        self.runs
+            .keys()
+            .any(|rk| rk.scene.as_str() == scene && rk.engine.as_str() == engine)
     }
 
     /// Whether any copy of `rk` has its run end.
@@ -162,6 +222,19 @@ impl<T: Tally> Ledger<T> {
     pub fn lost_unseen(&self) -> impl Iterator<Item = &RunKey> {
         self.lost_unseen.iter()
     }
+}
+
+/// The copy to evict from a full run key: the oldest without a run start, else the
+/// oldest that ended unclean; never one running or whole.
+fn room<T: Tally>(copies: &[Copy<T>]) -> Option<(usize, &'static str)> {
+    let first = |no_start: bool| {
+        copies.iter().enumerate().find_map(|(i, c)| {
+            c.evictable()
+                .filter(|_| c.start.is_none() == no_start)
+                .map(|why| (i, why))
+        })
+    };
+    first(true).or_else(|| first(false))
 }
 
 fn another_copy(rk: &RunKey, first: u64, new: u64) -> String {

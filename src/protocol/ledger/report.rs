@@ -83,6 +83,12 @@ impl<T: Tally> Ledger<T> {
         if let Some(r) = self.rejects.summary() {
             lines.push(r);
         }
+        if !self.evicted.is_empty() {
+            lines.push(format!(
+                "{} copies evicted to make room for new ones (each named when it happened)",
+                self.evicted.len()
+            ));
+        }
         lines
     }
 
