@@ -9,6 +9,7 @@ mod bus_faults;
 mod cli;
 mod config_files;
 mod dsmc_physics;
+mod engine_contract;
 mod engine_faults;
 mod export;
 mod field;

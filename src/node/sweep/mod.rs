@@ -171,14 +171,24 @@ impl<O: Observer> Observer for SnapshotsOnly<'_, O> {
     }
 }
 
-/// Runs every replica of the variant and measures it.
+/// Runs every replica of the variant and measures it (snapshots only: the sweeps need
+/// no collision records, so their collisional averages are zero).
 pub fn run(v: Variant) -> anyhow::Result<Point> {
+    run_with(v, false)
+}
+
+/// [`run`] with every collision record kept (MD): g(sigma+), P(b), <phi> as well.
+pub fn run_with_collisions(v: Variant) -> anyhow::Result<Point> {
+    run_with(v, true)
+}
+
+fn run_with(v: Variant, collisions: bool) -> anyhow::Result<Point> {
     let (cpu, wall) = (ProcessTime::now(), Instant::now());
     let s = &v.scene;
     let results: Vec<(RunAnalysis, RunOutcome)> = match s.engine {
         EngineKind::Md => (0..s.runs)
             .into_par_iter()
-            .map(|k| run_md(s, k))
+            .map(|k| run_md(s, k, collisions))
             .collect::<anyhow::Result<_>>()?,
         EngineKind::Dsmc => (0..s.runs)
             .map(|k| run_dsmc(s, k))
@@ -217,13 +227,15 @@ pub fn run(v: Variant) -> anyhow::Result<Point> {
     })
 }
 
-fn run_md(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
+fn run_md(s: &Scene, k: u32, collisions: bool) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     let mut an = RunAnalysis::default();
     let start = run_start(s, EngineKind::Md, k);
     let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
-    let r = Md::new(s.md_params(k))
-        .with_context(|| s.name.clone())?
-        .run(&mut SnapshotsOnly(&mut stream));
+    let mut md = Md::new(s.md_params(k)).with_context(|| s.name.clone())?;
+    let r = match collisions {
+        true => md.run(&mut stream),
+        false => md.run(&mut SnapshotsOnly(&mut stream)),
+    };
     let (code, outcome) = match r.outcome {
         Outcome::Completed => (0, "completed"),
         Outcome::Stopped => (1, "stopped"),
