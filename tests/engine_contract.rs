@@ -4,10 +4,12 @@
 //! 1. **The same trajectory while roundoff is below chaos.** `tests/data/engine/traj-*`
 //!    are elastic runs (N = 1000 and 16000, n = 0.05 and 0.0125) recorded by bd59ce1's
 //!    own router, recorder and engine, full snapshots at tau = 0, 0.25, 0.5, 0.75, 1. This
-//!    engine, from the same random start, must give the same positions and velocities
-//!    within 1e-9 (relative, positions by minimum image) at tau = 0.25, 0.5 and 1. Beyond
-//!    that roundoff differences grow by about lambda/sigma a collision and trajectories
-//!    part; the test prints the largest deviation at every snapshot.
+//!    engine, from the same random start and on bd59ce1's grid, must give the same
+//!    positions and velocities within 1e-9 (relative, positions by minimum image) at
+//!    tau = 0.25, 0.5 and 1. On this engine's default grid the roundoff of the disks'
+//!    advances differs from the first crossing, chaos grows it by about lambda/sigma a
+//!    collision, and the trajectories part; the tests print the largest deviation at
+//!    every snapshot.
 //! 2. **The same statistics.** `small-hcs` (20 runs) and an elastic n = 0.2 scene run
 //!    through the engine, the wire format and the analysis in process; zeta, a2, g(sigma+),
 //!    <phi> and the collision rate must equal bd59ce1's (measured once by the ignored test
@@ -80,38 +82,72 @@ fn deviation(a: &State, b: &State, l: f64) -> f64 {
     worst
 }
 
+/// The largest deviation from bd59ce1's run `name` at each snapshot (by index), this
+/// engine run with neighbour cells of side `cell` (None: the default).
+fn deviations(name: &str, cell: Option<f64>) -> Vec<(i64, f64)> {
+    let mut scene = gran_node::config::load_scenes(repo(&format!("tests/data/engine/{name}.toml")))
+        .expect("scene")
+        .remove(0);
+    scene.md.cell_size = cell;
+    let old = recorded(name);
+    assert_eq!(old.len(), 5, "{name}: snapshots at tau 0, 0.25, ..., 1");
+    let mut keep = Keep::default();
+    gran_node::engine::md::Md::new(scene.md_params(0))
+        .expect("start")
+        .run(&mut keep);
+    let line = |k: &i64, state: &State| {
+        let new = keep.0.get(k).expect("the same snapshot");
+        (*k, deviation(state, new, scene.box_side))
+    };
+    old.iter().map(|(k, s)| line(k, s)).collect()
+}
+
+const TRAJECTORIES: [(&str, f64); 4] = [
+    ("traj-n0.05-N1000", 0.05),
+    ("traj-n0.05-N16000", 0.05),
+    ("traj-n0.0125-N1000", 0.0125),
+    ("traj-n0.0125-N16000", 0.0125),
+];
+
+fn show(name: &str, what: &str, d: &[(i64, f64)]) {
+    let line: String = d
+        .iter()
+        .map(|(k, d)| format!(" tau {:.2} {d:.1e};", *k as f64 * 0.25))
+        .collect();
+    eprintln!("{name}, {what}: largest relative deviation from bd59ce1,{line}");
+}
+
+/// With bd59ce1's grid (cells of side sqrt(0.3 / n), its default) the crossings, and so
+/// the roundoff of each disk's advances, fall as they did: the same collision sequence
+/// gives the same states within 1e-9 at tau = 0.25, 0.5 and 1 (indices 1, 2, 4).
 #[test]
 fn the_trajectory_is_bd59ce1s_while_roundoff_is_below_chaos() {
-    for name in [
-        "traj-n0.05-N1000",
-        "traj-n0.05-N16000",
-        "traj-n0.0125-N1000",
-        "traj-n0.0125-N16000",
-    ] {
-        let scene = gran_node::config::load_scenes(repo(&format!("tests/data/engine/{name}.toml")))
-            .expect("scene")
-            .remove(0);
-        let old = recorded(name);
-        assert_eq!(old.len(), 5, "{name}: snapshots at tau 0, 0.25, ..., 1");
-        let mut keep = Keep::default();
-        gran_node::engine::md::Md::new(scene.md_params(0))
-            .expect("start")
-            .run(&mut keep);
-        let mut line = format!("{name}:");
-        for (k, state) in &old {
-            let new = keep.0.get(k).expect("the same snapshot");
-            let d = deviation(state, new, scene.box_side);
-            line += &format!(" tau {:.2} {d:.1e};", *k as f64 * 0.25);
-            // tau = 0.25, 0.5 and 1 (indices 1, 2 and 4): within 1e-9.
-            if matches!(k, 1 | 2 | 4) {
-                assert!(
-                    d < 1e-9,
-                    "{name}: at tau {} deviation {d:e}",
-                    *k as f64 * 0.25
-                );
-            }
+    for (name, n) in TRAJECTORIES {
+        let d = deviations(name, Some((0.3f64 / n).sqrt()));
+        show(name, "bd59ce1's cells", &d);
+        for (k, d) in d.into_iter().filter(|(k, _)| matches!(k, 1 | 2 | 4)) {
+            assert!(
+                d < 1e-9,
+                "{name}: at tau {} deviation {d:e}",
+                k as f64 * 0.25
+            );
         }
-        eprintln!("largest relative deviation from bd59ce1, {line}");
+    }
+}
+
+/// With this engine's default (larger) cells a disk is advanced at other crossings, so
+/// its position differs from bd59ce1's by roundoff (1e-16) from the first crossing on,
+/// and chaos multiplies that by about lambda/sigma a collision (7 at n = 0.05, 28 at
+/// n = 0.0125). The test prints where the trajectories part; it asserts that at
+/// tau = 0.25 they are still the same trajectory (deviation below 1e-6: a wrong contact,
+/// a missed collision or a different order would be of order 1 there).
+#[test]
+fn with_the_default_cells_trajectories_part_by_chaos_alone() {
+    for (name, _) in TRAJECTORIES {
+        let d = deviations(name, None);
+        show(name, "default cells", &d);
+        let quarter = d.iter().find(|(k, _)| *k == 1).expect("tau 0.25").1;
+        assert!(quarter < 1e-6, "{name}: at tau 0.25 deviation {quarter:e}");
     }
 }
 

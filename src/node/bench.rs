@@ -26,7 +26,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "TAU")]
     tau_max: Option<f64>,
     /// Runs per scene (replicas 0..R): whole-run rates vary from run to run with how
-    /// the clustering develops, so average a few.
+    /// the clustering develops, so average a few. With --bus, or --scaling beside
+    /// --baseline: repetitions, alternating which binary goes first (medians).
     #[arg(long, default_value_t = 1, value_name = "R")]
     runs: u32,
     /// Override the neighbour-cell side (sigma).
@@ -127,7 +128,7 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if a.scaling {
-        super::bench_scaling::run(&a.nodes, &a.out, a.quick, a.baseline.as_deref())?;
+        super::bench_scaling::run(&a.nodes, &a.out, a.quick, a.baseline.as_deref(), a.runs)?;
         return Ok(ExitCode::SUCCESS);
     }
     if a.bus {

@@ -62,8 +62,15 @@ pub fn machine() -> String {
 }
 
 /// Runs the benchmark and writes `out/scaling/`. With a `baseline` binary, every point
-/// runs as a child process of that binary and of this one, one after the other.
-pub fn run(nodes: &Path, out: &Path, quick: bool, baseline: Option<&Path>) -> anyhow::Result<()> {
+/// runs as a child process of that binary and of this one, `runs` times alternating
+/// which goes first; each point keeps the repetition of median CPU time.
+pub fn run(
+    nodes: &Path,
+    out: &Path,
+    quick: bool,
+    baseline: Option<&Path>,
+    runs: u32,
+) -> anyhow::Result<()> {
     let base = load(&nodes.join("small-elastic.toml"), EngineKind::Md)?.remove(0);
     let sizes = if quick { &SIZES[..2] } else { &SIZES[..] };
     let (mut rows, mut old) = (Vec::new(), Vec::new());
@@ -77,9 +84,9 @@ pub fn run(nodes: &Path, out: &Path, quick: bool, baseline: Option<&Path>) -> an
             };
             std::fs::create_dir_all(&work)
                 .with_context(|| format!("creating {}", work.display()))?;
-            let this = std::env::current_exe().context("locating this binary")?;
-            old.push(child_row(b, &s, &work)?);
-            rows.push(with_memory(child_row(&this, &s, &work)?, &s)?);
+            let (this, that) = side_by_side(b, &s, &work, runs)?;
+            rows.push(with_memory(this, &s)?);
+            old.push(that);
             println!(
                 "{}",
                 speedup_line(&rows[rows.len() - 1], &old[old.len() - 1])
@@ -88,6 +95,43 @@ pub fn run(nodes: &Path, out: &Path, quick: bool, baseline: Option<&Path>) -> an
     }
     let _ = std::fs::remove_dir_all(&work);
     write(&out.join("scaling"), &rows, &old, baseline)
+}
+
+/// `runs` repetitions of scene `s` by this binary and `b`, alternating which runs
+/// first: the rows of median CPU time (this, baseline).
+fn side_by_side(
+    b: &Path,
+    s: &Scene,
+    work: &Path,
+    runs: u32,
+) -> anyhow::Result<(BenchRow, BenchRow)> {
+    let this = std::env::current_exe().context("locating this binary")?;
+    let (mut mine, mut theirs) = (Vec::new(), Vec::new());
+    for k in 0..runs.max(1) {
+        if k % 2 == 0 {
+            theirs.push(child_row(b, s, work)?);
+            mine.push(child_row(&this, s, work)?);
+        } else {
+            mine.push(child_row(&this, s, work)?);
+            theirs.push(child_row(b, s, work)?);
+        }
+        let (a, o) = (&mine[mine.len() - 1], &theirs[theirs.len() - 1]);
+        eprintln!(
+            "  {} repetition {}: {:.2} s, baseline {:.2} s",
+            s.name,
+            k + 1,
+            a.cpu_seconds,
+            o.cpu_seconds
+        );
+    }
+    Ok((median(mine), median(theirs)))
+}
+
+/// The row of median CPU time (the upper one of an even count).
+fn median(mut rows: Vec<BenchRow>) -> BenchRow {
+    rows.sort_by(|a, b| a.cpu_seconds.total_cmp(&b.cpu_seconds));
+    let k = rows.len() / 2;
+    rows.swap_remove(k)
 }
 
 fn write(dir: &Path, rows: &[BenchRow], old: &[BenchRow], b: Option<&Path>) -> anyhow::Result<()> {
