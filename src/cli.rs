@@ -25,7 +25,7 @@ pub enum Command {
     /// Every run of the scene runs in turn (or only `--run K`); each prints a one-line
     /// summary. With `--out DIR`, each run also writes DIR/<scene>/md/run-K.csv (one
     /// row per snapshot) and run-K.json (the run's report).
-    Md(node::md::MdArgs),
+    Md(node::engines::md::MdArgs),
     /// Run a whole study on this machine: router, recorder, analyzer and engines.
     ///
     /// Starts every node as a child process over loopback, runs every run of every
@@ -41,7 +41,7 @@ pub enum Command {
     /// the model it chose and why, a one-line summary per run and any guard warnings
     /// (time step or cells too large for the local mean free time or path, too few
     /// particles per cell). Output depends on the seed only, not on --threads.
-    Dsmc(node::dsmc::DsmcArgs),
+    Dsmc(node::engines::dsmc::DsmcArgs),
     /// Benchmark the MD engine: collisions per CPU-second over whole runs.
     ///
     /// Runs run 0 of each scene (default: the paper scenes) with no observer attached
@@ -60,9 +60,9 @@ pub enum Command {
     ///
     /// Writes each message unchanged, flushes every second, and reports at the end
     /// whether every run arrived complete (exit 1 if not).
-    Record(node::record::RecordArgs),
+    Record(node::files::record::RecordArgs),
     /// Publish a recording back onto the bus (as fast as possible, or --rate X).
-    Replay(node::replay::ReplayArgs),
+    Replay(node::files::replay::ReplayArgs),
     /// Show what a recording holds: runs, channels, counts, tau range, completeness.
     Info(node::files::InfoArgs),
     /// Save every readable message of a recording whose recorder was killed.
@@ -73,7 +73,7 @@ pub enum Command {
     /// velocities, T and a2); reduced snapshots (cell sums only) are skipped and counted.
     /// With --scene and --run, --out is the file; otherwise a folder with one file per
     /// run. An output that is the input is refused (exit 2).
-    Export(node::export::ExportArgs),
+    Export(node::files::export::ExportArgs),
     /// Run a suite on a Slurm cluster: job arrays, with the bus spanning the nodes.
     ///
     /// On the submitting host, starts the router (on --listen, an address the compute
@@ -91,16 +91,16 @@ pub fn main() -> ExitCode {
     crate::bus::init_log();
     let result = match cli.command {
         Command::Run(a) => node::run::main(&a),
-        Command::Md(a) => node::md::main(&a),
-        Command::Dsmc(a) => node::dsmc::main(&a),
+        Command::Md(a) => node::engines::md::main(&a),
+        Command::Dsmc(a) => node::engines::dsmc::main(&a),
         Command::Bench(a) => node::bench::main(&a),
         Command::Router(a) => node::router::main(&a),
         Command::Analyze(a) => node::analyze::main(&a),
-        Command::Record(a) => node::record::main(&a),
-        Command::Replay(a) => node::replay::main(&a),
+        Command::Record(a) => node::files::record::main(&a),
+        Command::Replay(a) => node::files::replay::main(&a),
         Command::Info(a) => node::files::info(&a),
         Command::Recover(a) => node::files::recover(&a),
-        Command::Export(a) => node::export::main(&a),
+        Command::Export(a) => node::files::export::main(&a),
         Command::Submit(a) => node::submit::main(&a),
     };
     match result {

@@ -1,28 +1,17 @@
 //! Process plumbing shared by the subcommands: loading scenes, exit codes, progress.
 //!
-//! Owns: everything between the command line and the engines (files, terminals).
+//! Owns: everything between the command line and the engines (files, terminals), in
+//! folders by what each part is: the engine nodes (`engines/`), the analyzer and its
+//! outputs (`analyze/`), recordings (`files/`: record, replay, info, export), the suite
+//! runner with its children and report (`run/`), the benchmarks (`bench/`), the sweeps
+//! (`sweep/`) and the Slurm submitter (`submit/`); here only what they all share
+//! (exit codes, loading scenes, signals, progress bars).
 
 pub mod analyze;
 pub mod bench;
-mod bench_baseline;
-mod bench_bus;
-mod bench_dsmc;
-mod bench_scaling;
-mod bench_sweep;
-mod children;
-pub mod dsmc;
-pub mod engine_args;
-pub mod export;
+pub mod engines;
 pub mod files;
-mod foxglove_live;
-mod live_maps;
-mod map_files;
-pub mod md;
-mod outputs;
 mod progress;
-pub mod record;
-pub mod replay;
-mod report;
 pub mod router;
 pub mod run;
 mod signal;

@@ -1,7 +1,7 @@
 //! `gran-node router`: the router of the bus that every node connects to by default.
 
-use super::signal::Stop;
 use crate::bus::transport::{Mode, TransportArgs};
+use crate::node::signal::Stop;
 use std::process::ExitCode;
 use std::time::Duration;
 

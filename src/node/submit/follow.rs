@@ -20,7 +20,7 @@ use super::slurm::{self, Task};
 use crate::bus::ends::Ends;
 use crate::bus::transport::{Mode, TransportArgs};
 use crate::config::Scene;
-use crate::node::children::Children;
+use crate::node::run::children::Children;
 use crate::node::run::{RunFate, exit_code, failure_lines, incomplete_runs, wait_port};
 use crate::node::signal::Stop;
 use anyhow::Context;
@@ -349,7 +349,7 @@ fn report(
         .collect();
     let incomplete = incomplete_runs(&a.out.join("analysis"));
     let failures = failure_lines(&fates, &incomplete, helpers_ok);
-    crate::node::report::write(&a.out, scenes, wall, &failures)?;
+    crate::node::run::report::write(&a.out, scenes, wall, &failures)?;
     for f in &failures {
         eprintln!("gran-node submit: {f}");
     }

@@ -260,7 +260,12 @@ fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
         crate::engine::dsmc::Outcome::Completed => "completed",
         crate::engine::dsmc::Outcome::Stopped => "stopped",
     };
-    stream.finish(0, r.collisions, 0.0, &super::dsmc::joined(&r.warnings))?;
+    stream.finish(
+        0,
+        r.collisions,
+        0.0,
+        &crate::node::engines::dsmc::joined(&r.warnings),
+    )?;
     let o = RunOutcome {
         outcome,
         tau: r.tau,

@@ -3,11 +3,11 @@
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
 
-use super::{EXIT_COLLAPSE, progress};
 use crate::bus::publish;
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::{Md, Outcome, RunReport};
 use crate::engine::{Control, Observer, Snapshot};
+use crate::node::{EXIT_COLLAPSE, progress};
 use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::Serialize;
@@ -20,7 +20,7 @@ use std::time::Instant;
 #[derive(Debug, clap::Args)]
 pub struct MdArgs {
     #[command(flatten)]
-    engine: super::engine_args::EngineArgs,
+    engine: crate::node::engines::args::EngineArgs,
 }
 
 /// Forwards everything to two observers; stops when either asks.
@@ -129,7 +129,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    bus: super::engine_args::Bus<'_>,
+    bus: crate::node::engines::args::Bus<'_>,
 ) -> anyhow::Result<bool> {
     let p = scene.md_params(k);
     let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;

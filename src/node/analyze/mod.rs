@@ -6,6 +6,11 @@
 //! `collisional.csv` (per window) and `summary.json`, and the verdict on every copy of
 //! every run (`verdicts.json`, and on stderr).
 
+pub(crate) mod foxglove_live;
+pub(crate) mod live_maps;
+pub(crate) mod map_files;
+pub(crate) mod outputs;
+
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::analysis::{Analyzer, groups};
@@ -51,7 +56,7 @@ pub struct AnalyzeArgs {
     /// Live: also serve the field maps and per-run scalars to the Foxglove app over the
     /// Foxglove WebSocket protocol on HOST:PORT (default 127.0.0.1:8765).
     #[arg(long, value_name = "ADDR", num_args = 0..=1,
-          default_missing_value = super::foxglove_live::DEFAULT_ADDR)]
+          default_missing_value = crate::node::analyze::foxglove_live::DEFAULT_ADDR)]
     pub foxglove: Option<String>,
 }
 
@@ -62,7 +67,7 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         recordings(&a.input)?
     };
-    super::outputs::write_all(&an.ledger, &a.out, true, a.all_animations)?;
+    crate::node::analyze::outputs::write_all(&an.ledger, &a.out, true, a.all_animations)?;
     let clean = verdict(&an);
     match damage {
         Some(d) => Err(anyhow::anyhow!(d)),
@@ -93,8 +98,8 @@ struct Live<'a> {
     written: Instant,
     /// A snapshot arrived since the last status lines, a second or more ago.
     pending_status: bool,
-    maps: super::live_maps::LiveMaps,
-    foxglove: Option<super::foxglove_live::FoxgloveLive>,
+    maps: crate::node::analyze::live_maps::LiveMaps,
+    foxglove: Option<crate::node::analyze::foxglove_live::FoxgloveLive>,
 }
 
 impl Live<'_> {
@@ -114,7 +119,12 @@ impl Live<'_> {
     }
 
     fn write(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
-        super::outputs::write_all(ledger, &self.a.out, false, self.a.all_animations)?;
+        crate::node::analyze::outputs::write_all(
+            ledger,
+            &self.a.out,
+            false,
+            self.a.all_animations,
+        )?;
         self.written = Instant::now();
         Ok(())
     }
@@ -168,7 +178,7 @@ impl Handler for Live<'_> {
 
 /// Subscribes and analyzes until enough runs ended, the bus went idle, or a signal.
 fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
-    let stop = super::signal::Stop::install();
+    let stop = crate::node::signal::Stop::install();
     let session = a.transport.open(crate::bus::transport::Mode::Client)?;
     let o = Options {
         key: &a.key,
@@ -187,7 +197,7 @@ fn live(a: &AnalyzeArgs) -> anyhow::Result<Analyzer> {
         foxglove: a
             .foxglove
             .as_deref()
-            .map(super::foxglove_live::FoxgloveLive::start)
+            .map(crate::node::analyze::foxglove_live::FoxgloveLive::start)
             .transpose()?,
     };
     let ledger = drive(&session, &o, &mut live, &|| stop.requested())?;
@@ -261,7 +271,7 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
     let mut an = Analyzer::default();
     let mut damage = None;
     for path in inputs {
-        let f = super::open_recording(path)?;
+        let f = crate::node::open_recording(path)?;
         let mut n = 0u64;
         for m in record::read(BufReader::new(f)) {
             match m {

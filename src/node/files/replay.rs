@@ -1,7 +1,7 @@
 //! `gran-node replay`: a recording back onto the bus, message by message.
 
-use super::signal::Stop;
 use crate::bus::transport::{self, Mode, TransportArgs};
+use crate::node::signal::Stop;
 use crate::protocol::{self, Kind};
 use crate::record;
 use anyhow::Context;
@@ -34,7 +34,7 @@ pub struct ReplayArgs {
 /// Replays the recording.
 pub fn main(a: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let stop = Stop::install();
-    let file = super::open_recording(&a.input)?;
+    let file = crate::node::open_recording(&a.input)?;
     let session = a.transport.open(Mode::Client)?;
     let start = Instant::now();
     let (mut first, mut sent, mut refused) = (None::<u64>, 0u64, 0u64);

@@ -4,9 +4,15 @@
 //! these machines are shared; the figure covers the whole run, random start and
 //! warm-up included, with no observer attached.
 
-use super::load;
+pub(crate) mod baseline;
+pub(crate) mod bus;
+pub(crate) mod dsmc;
+pub(crate) mod scaling;
+pub(crate) mod sweep;
+
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::Md;
+use crate::node::load;
 use anyhow::Context;
 use cpu_time::ProcessTime;
 use std::io::Write;
@@ -55,7 +61,7 @@ pub struct BenchArgs {
     /// Instead: speed-against-accuracy and stability sweeps (repeatable): every point a
     /// real run; writes OUT/<sweep>/points.csv, charts (SVG, PNG) and index.html.
     #[arg(long, value_enum, value_name = "SWEEP")]
-    sweep: Vec<super::sweep::plan::Sweep>,
+    sweep: Vec<crate::node::sweep::plan::Sweep>,
     /// Output folder of the sweeps.
     #[arg(long, default_value = "bench-out", value_name = "DIR")]
     out: PathBuf,
@@ -121,18 +127,20 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
         a.scenes.clone()
     };
     if a.baseline.is_some() && !a.scaling && !a.bus {
-        return Err(super::BadInput("--baseline BIN goes with --scaling or --bus".into()).into());
+        return Err(
+            crate::node::BadInput("--baseline BIN goes with --scaling or --bus".into()).into(),
+        );
     }
     if !a.sweep.is_empty() {
-        super::bench_sweep::run(&a.sweep, &a.nodes, &a.out, a.quick)?;
+        crate::node::bench::sweep::run(&a.sweep, &a.nodes, &a.out, a.quick)?;
         return Ok(ExitCode::SUCCESS);
     }
     if a.scaling {
-        super::bench_scaling::run(&a.nodes, &a.out, a.quick, a.baseline.as_deref(), a.runs)?;
+        crate::node::bench::scaling::run(&a.nodes, &a.out, a.quick, a.baseline.as_deref(), a.runs)?;
         return Ok(ExitCode::SUCCESS);
     }
     if a.bus {
-        super::bench_bus::run(&scenes[0], a.runs, a.baseline.as_deref())?;
+        crate::node::bench::bus::run(&scenes[0], a.runs, a.baseline.as_deref())?;
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(f) = &a.analyze {
@@ -140,7 +148,7 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
     }
     if a.dsmc {
         let threads = a.threads.unwrap_or_else(rayon::current_num_threads);
-        super::bench_dsmc::run(&scenes[0], a.tau_max, threads)?;
+        crate::node::bench::dsmc::run(&scenes[0], a.tau_max, threads)?;
         return Ok(ExitCode::SUCCESS);
     }
     let mut rows = Vec::new();
@@ -260,7 +268,7 @@ fn bench_analyze(path: &std::path::Path) -> anyhow::Result<ExitCode> {
     use crate::protocol::ledger::Outcome;
     let cpu = ProcessTime::now();
     let wall = Instant::now();
-    let f = super::open_recording(path)?;
+    let f = crate::node::open_recording(path)?;
     let mut an = crate::analysis::Analyzer::default();
     let (mut records, mut rows, mut bytes) = (0u64, 0u64, 0u64);
     for m in crate::record::read(std::io::BufReader::new(f)) {

@@ -6,8 +6,8 @@
 //! its collision and crossing counts from the run's JSON. This build is run the same way
 //! beside it, so both pay the same start-up and output costs.
 
-use super::bench::BenchRow;
 use crate::config::Scene;
+use crate::node::bench::BenchRow;
 use anyhow::{Context, bail};
 use std::path::Path;
 use std::process::Command;

@@ -134,7 +134,7 @@ fn listening(
         &["router", "--listen", &ep],
         &s.dir.join("router.log"),
     )?;
-    super::run::wait_port(port)?;
+    crate::node::run::wait_port(port)?;
     let file = file.to_string_lossy().into_owned();
     let args = ["record", "--connect", &ep, "-o", &file, "--runs", "1"];
     let rec = pinned(1, bin, &args, &s.dir.join(log))?;
@@ -257,7 +257,7 @@ pub fn run(scene_file: &Path, reps: u32, baseline: Option<&Path>) -> anyhow::Res
     println!(
         "{} run 0 ({coll:.0} collisions), {}",
         s.name,
-        super::bench_scaling::machine()
+        crate::node::bench::scaling::machine()
     );
     this.print("this build", coll);
     if let Some(b) = baseline {

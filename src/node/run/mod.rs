@@ -5,8 +5,8 @@
 //! model statement per scene, starting and waiting for the children (MD runs `--jobs`
 //! at a time, one DSMC run at a time on all threads), progress, Ctrl-C (SIGINT to every
 //! child: the recorder closes its file, nothing recorded is lost), the verdict and the
-//! exit code, and the report (`index.html`, by [`super::report`]). Children's logs go
-//! to `DIR/logs/`; no child outlives `run` ([`super::children::Children`]).
+//! exit code, and the report (`index.html`, by [`crate::node::run::report`]). Children's logs go
+//! to `DIR/logs/`; no child outlives `run` ([`crate::node::run::children::Children`]).
 //!
 //! Exit codes: 130 if interrupted (SIGINT, SIGTERM, or SIGHUP: a hang-up, after which
 //! what `run` prints goes to `DIR/logs/run.log`); 2 for bad input (nothing started); 1 if a run failed
@@ -14,9 +14,12 @@
 //! arrived incomplete, or the recorder or analyzer failed; 3 if a run collapsed; else 0.
 //! A run that fails does not stop the suite.
 
-use super::children::Children;
-use super::signal::Stop;
+pub(crate) mod children;
+pub(crate) mod report;
+
 use crate::config::{EngineKind, Scene};
+use crate::node::run::children::Children;
+use crate::node::signal::Stop;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -38,7 +41,7 @@ pub struct RunArgs {
     /// Serve the live analysis to the Foxglove app on HOST:PORT (the analyzer's
     /// `--foxglove`; default 127.0.0.1:8765).
     #[arg(long, value_name = "ADDR", num_args = 0..=1,
-          default_missing_value = super::foxglove_live::DEFAULT_ADDR)]
+          default_missing_value = crate::node::analyze::foxglove_live::DEFAULT_ADDR)]
     foxglove: Option<String>,
 }
 
@@ -107,7 +110,7 @@ pub fn main(a: &RunArgs) -> anyhow::Result<ExitCode> {
     let wall = started.elapsed().as_secs_f64();
     let incomplete = incomplete_runs(&a.out.join("analysis"));
     let failures = failure_lines(&fates, &incomplete, helpers_ok);
-    super::report::write(&a.out, &scenes, wall, &failures)?;
+    crate::node::run::report::write(&a.out, &scenes, wall, &failures)?;
     for f in &failures {
         eprintln!("gran-node run: {f}");
     }
@@ -247,7 +250,7 @@ pub(super) fn exit_code(interrupted: bool, fates: &Fates, failures: &[String]) -
     } else if !failures.is_empty() {
         1
     } else if fates.iter().any(|(_, f)| *f == RunFate::Collapsed) {
-        super::EXIT_COLLAPSE
+        crate::node::EXIT_COLLAPSE
     } else {
         0
     }
@@ -283,7 +286,7 @@ pub(super) fn wait_port(port: u16) -> anyhow::Result<()> {
 fn fate(status: ExitStatus, log: &str) -> RunFate {
     match status.code() {
         Some(0) => RunFate::Completed,
-        Some(c) if c == i32::from(super::EXIT_COLLAPSE) => RunFate::Collapsed,
+        Some(c) if c == i32::from(crate::node::EXIT_COLLAPSE) => RunFate::Collapsed,
         _ => RunFate::Failed(format!("its engine exited with {status} (see {log})")),
     }
 }
@@ -380,7 +383,7 @@ fn run_engines(
                 for (id, _) in &e.running {
                     kids.get(*id)
                         .into_iter()
-                        .for_each(super::children::interrupt);
+                        .for_each(crate::node::run::children::interrupt);
                 }
             }
         } else if e.room(at_once) {

@@ -5,11 +5,11 @@
 //! per run with the guard warnings, and (with `--out`) a per-snapshot CSV and a JSON
 //! report.
 
-use super::md::{Both, Collector};
-use super::progress;
 use crate::bus::publish;
 use crate::config::{EngineKind, Scene};
 use crate::engine::dsmc::{Dsmc, DsmcReport, Model, Outcome};
+use crate::node::engines::md::{Both, Collector};
+use crate::node::progress;
 use anyhow::Context;
 use serde::Serialize;
 use std::path::Path;
@@ -20,7 +20,7 @@ use std::time::Instant;
 #[derive(Debug, clap::Args)]
 pub struct DsmcArgs {
     #[command(flatten)]
-    engine: super::engine_args::EngineArgs,
+    engine: crate::node::engines::args::EngineArgs,
     /// Worker threads (default: one per core). The output does not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -80,7 +80,7 @@ fn run_one(
     scene: &Scene,
     k: u32,
     out: Option<&Path>,
-    bus: super::engine_args::Bus<'_>,
+    bus: crate::node::engines::args::Bus<'_>,
 ) -> anyhow::Result<()> {
     let p = scene.dsmc_params(k);
     let mut dsmc = Dsmc::new(p);
@@ -115,7 +115,7 @@ fn run_one(
     if let Some(dir) = out {
         let dir = dir.join(&scene.name).join(EngineKind::Dsmc.as_str());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        super::md::write_rows(&dir, k, &c.rows)?;
+        crate::node::engines::md::write_rows(&dir, k, &c.rows)?;
         let json = RunJson {
             scene: &scene.name,
             run: k,

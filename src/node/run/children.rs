@@ -6,7 +6,7 @@
 //! (the recorder closes its file, the analyzer writes its outputs), then SIGKILL if it
 //! has not exited within the grace time. Where the guard never runs (`kill -9`, the OOM
 //! killer) each child gets SIGINT from the kernel as its parent dies
-//! ([`super::signal::stop_with_parent`]); children must be started from the main
+//! ([`crate::node::signal::stop_with_parent`]); children must be started from the main
 //! thread for that.
 
 use anyhow::Context;
@@ -69,7 +69,7 @@ impl Children {
             .stdin(Stdio::null())
             .stdout(out)
             .stderr(Stdio::from(err));
-        super::signal::stop_with_parent(&mut cmd);
+        crate::node::signal::stop_with_parent(&mut cmd);
         let child = cmd.spawn().with_context(|| format!("starting {what}"))?;
         let id = child.id();
         self.live.push((what, child));

@@ -6,12 +6,12 @@
 //! and the chart `ns_per_collision` (against N, one line per density), headed by the
 //! machine's CPU model and cache sizes.
 
-use super::bench::{BenchRow, bench_one};
-use super::bench_baseline::child_row;
-use super::load;
 use crate::config::{EngineKind, Scene};
 use crate::engine::md::Md;
 use crate::figures::chart::{self, Chart, Corner, Mark, Series};
+use crate::node::bench::baseline::child_row;
+use crate::node::bench::{BenchRow, bench_one};
+use crate::node::load;
 use crate::theory;
 use anyhow::Context;
 use std::fmt::Write as _;

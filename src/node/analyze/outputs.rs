@@ -48,8 +48,8 @@ pub fn write_all(
         std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;
         crate::figures::draw(&dir, &[(&t, &s)])?;
-        super::map_files::write_group(&dir, &scene, &engine, &runs, all_gifs)?;
-        if let Some(r) = super::map_files::run_zero(&runs) {
+        crate::node::analyze::map_files::write_group(&dir, &scene, &engine, &runs, all_gifs)?;
+        if let Some(r) = crate::node::analyze::map_files::run_zero(&runs) {
             zeros.push((scene.clone(), engine.clone(), r));
         }
         if announce {
@@ -61,7 +61,7 @@ pub fn write_all(
         let all: Vec<_> = tables.iter().map(|(t, s)| (t, s)).collect();
         crate::figures::draw(&out.join("figures"), &all)?;
     }
-    super::map_files::write_overlay(out, &zeros)?;
+    crate::node::analyze::map_files::write_overlay(out, &zeros)?;
     Ok(())
 }
 

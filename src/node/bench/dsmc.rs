@@ -5,9 +5,9 @@
 //! speed-up), CPU time is shown beside it; the whole run counts, start and warm-up
 //! included, with no observer attached.
 
-use super::load;
 use crate::config::EngineKind;
 use crate::engine::dsmc::Dsmc;
+use crate::node::load;
 use anyhow::Context;
 use cpu_time::ProcessTime;
 use std::path::Path;

@@ -1,5 +1,9 @@
 //! `gran-node info` and `gran-node recover`: looking into recordings.
 
+pub mod export;
+pub mod record;
+pub mod replay;
+
 use crate::protocol::PROTOCOL_VERSION;
 use crate::record::recover;
 use anyhow::Context;
@@ -29,7 +33,7 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
     let size = std::fs::metadata(&a.input)
         .with_context(|| format!("cannot open {}", a.input.display()))?
         .len();
-    let file = super::open_recording(&a.input)?;
+    let file = crate::node::open_recording(&a.input)?;
     let i = recover::info(BufReader::new(file)).with_context(|| a.input.display().to_string())?;
     println!(
         "{}: {size} bytes, wire format v{PROTOCOL_VERSION}",
@@ -98,7 +102,7 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
 /// Rewrites the readable part of a damaged recording into a complete one.
 pub fn recover(a: &RecoverArgs) -> anyhow::Result<ExitCode> {
     refuse_same_file(&a.input, &a.output)?;
-    let input = super::open_recording(&a.input)?;
+    let input = crate::node::open_recording(&a.input)?;
     let output = std::fs::File::create(&a.output)
         .with_context(|| format!("cannot create {}", a.output.display()))?;
     let (saved, damage) = recover::recover(BufReader::new(input), BufWriter::new(output))
@@ -118,7 +122,7 @@ pub fn refuse_same_file(input: &std::path::Path, output: &std::path::Path) -> an
         return Ok(());
     };
     if (i.dev(), i.ino()) == (o.dev(), o.ino()) {
-        return Err(super::BadInput(format!(
+        return Err(crate::node::BadInput(format!(
             "{} is the input {}: refusing to overwrite the recording being read \
              (write to another file)",
             output.display(),

@@ -3,10 +3,10 @@
 //! Owns: loading the shipped scenes the sweeps start from, progress lines, and
 //! `OUT/index.html` linking every sweep with its reading.
 
-use super::load;
-use super::sweep::plan::{Bases, Sweep, variants};
-use super::sweep::{self, output};
 use crate::config::EngineKind;
+use crate::node::load;
+use crate::node::sweep::plan::{Bases, Sweep, variants};
+use crate::node::sweep::{self, output};
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -1,10 +1,10 @@
 //! What the engine nodes (`md`, `dsmc`) share: their flags, and turning them into a plan
 //! (the runs of every scene) and a bus (a session and the roles to wait for).
 
-use super::{load, runs_of};
 use crate::bus::transport::{Mode, TransportArgs};
 use crate::bus::{Watch, wait_for_roles};
 use crate::config::{EngineKind, Scene};
+use crate::node::{load, runs_of};
 use std::path::PathBuf;
 
 /// Arguments shared by the nodes that read a scene.
@@ -47,7 +47,7 @@ pub struct EngineArgs {
 impl EngineArgs {
     fn rejoin_time(&self) -> anyhow::Result<std::time::Duration> {
         if !(self.rejoin.is_finite() && self.rejoin >= 0.0) {
-            return Err(super::BadInput(format!(
+            return Err(crate::node::BadInput(format!(
                 "--rejoin {}: must be a number of seconds >= 0",
                 self.rejoin
             ))

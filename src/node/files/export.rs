@@ -6,10 +6,10 @@
 //! progress bar over the bytes read, and the closing line (frames, throughput, what was
 //! skipped). The frames and the formats are [`crate::export`]'s.
 
-use super::BadInput;
 #[cfg(feature = "h5md")]
 use crate::export::h5md::H5md;
 use crate::export::{Filter, Frame, extxyz::ExtXyz, frames};
+use crate::node::BadInput;
 use crate::protocol::RunStart;
 use crate::protocol::keys::RunKey;
 use anyhow::Context;
@@ -119,7 +119,7 @@ pub fn main(a: &ExportArgs) -> anyhow::Result<ExitCode> {
         )
         .into());
     }
-    let f = super::open_recording(&a.input)?;
+    let f = crate::node::open_recording(&a.input)?;
     let one = a.scene.is_some() && a.run.is_some();
     let target = |rk: &RunKey| -> PathBuf {
         if one {
@@ -135,7 +135,7 @@ pub fn main(a: &ExportArgs) -> anyhow::Result<ExitCode> {
             a.out.join(name)
         }
     };
-    super::files::refuse_same_file(&a.input, &a.out)?;
+    crate::node::files::refuse_same_file(&a.input, &a.out)?;
     if !one {
         if a.out.is_file() {
             return Err(BadInput(format!(
@@ -174,7 +174,7 @@ pub fn main(a: &ExportArgs) -> anyhow::Result<ExitCode> {
                 Some(w) => w,
                 None => {
                     let path = target(rk);
-                    super::files::refuse_same_file(&a.input, &path)?;
+                    crate::node::files::refuse_same_file(&a.input, &path)?;
                     let w = match a.format {
                         #[cfg(feature = "h5md")]
                         Format::H5md => Writer::H5(H5md::create(&path, start, rk.engine.as_str())?),

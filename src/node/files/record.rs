@@ -12,9 +12,9 @@
 //! beyond the bound — onto the one rejected channel with its key inside, counted and
 //! named on one line. Nothing is lost, and no key sizes the file.
 
-use super::signal::Stop;
 use crate::bus::listen::{Handler, Judged, Options, drive};
 use crate::bus::transport::{Mode, TransportArgs};
+use crate::node::signal::Stop;
 use crate::protocol::keys::{self, Plane, RunKey};
 use crate::protocol::ledger::Ledger;
 use crate::protocol::stream::Audit;

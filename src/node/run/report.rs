@@ -57,7 +57,7 @@ fn table(out: &mut String, s: &Scene, v: &Summary) {
          <th>paper</th><th>theory</th></tr>",
         s.name,
         s.engine,
-        super::run::model_statement(s)
+        crate::node::run::model_statement(s)
     );
     row(out, "runs", &v.runs.to_string(), "", "");
     row(out, "τ_st", &num(n.tau_st), &pick(0), "");
