@@ -8,9 +8,17 @@ use crate::node;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// The version and the commit the binary was built from.
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("GRAN_NODE_COMMIT"),
+    ")"
+);
+
 /// gran-node: freely cooling granular gases by event-driven MD, testing kinetic theory.
 #[derive(Debug, Parser)]
-#[command(name = "gran-node", version, about, long_about = None)]
+#[command(name = "gran-node", version = VERSION, about, long_about = None)]
 pub struct Cli {
     /// What to run.
     #[command(subcommand)]
@@ -83,6 +91,36 @@ pub enum Command {
     /// the recording, analysis, logs and index.html as `run` does. --dry-run only writes
     /// the scripts and prints the commands.
     Submit(node::submit::SubmitArgs),
+    /// Print shell completions for bash, zsh or fish on stdout.
+    ///
+    /// For example `gran-node completions bash > ~/.local/share/bash-completion/completions/gran-node`.
+    Completions(CompletionsArgs),
+    /// Print the man page (roff) on stdout: `gran-node man > gran-node.1; man ./gran-node.1`.
+    Man,
+}
+
+/// Arguments of `gran-node completions`.
+#[derive(Debug, clap::Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// Writes completions or the man page, generated from these definitions.
+fn generated(command: &Command) -> anyhow::Result<ExitCode> {
+    use clap::CommandFactory;
+    use std::io::Write;
+    let mut cmd = Cli::command();
+    let mut out = std::io::stdout().lock();
+    match command {
+        Command::Completions(a) => {
+            clap_complete::generate(a.shell, &mut cmd, "gran-node", &mut out)
+        }
+        _ => clap_mangen::Man::new(cmd).render(&mut out)?,
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Entry point of the binary.
@@ -102,6 +140,7 @@ pub fn main() -> ExitCode {
         Command::Recover(a) => node::files::recover(&a),
         Command::Export(a) => node::files::export::main(&a),
         Command::Submit(a) => node::submit::main(&a),
+        c @ (Command::Completions(_) | Command::Man) => generated(&c),
     };
     match result {
         Ok(code) => code,

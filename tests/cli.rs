@@ -18,7 +18,20 @@ fn text(b: &[u8]) -> String {
 #[test]
 fn every_subcommand_has_help() {
     let subs = [
-        "md", "dsmc", "bench", "analyze", "router", "record", "replay", "info", "recover",
+        "md",
+        "dsmc",
+        "bench",
+        "analyze",
+        "router",
+        "record",
+        "replay",
+        "info",
+        "recover",
+        "run",
+        "export",
+        "submit",
+        "completions",
+        "man",
     ];
     for sub in subs
         .iter()
@@ -123,4 +136,87 @@ fn a_collapsing_run_exits_3_with_the_diagnostic() {
     let o = gran(&["md", "--offline", "--scene", "nodes/collapse.toml"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("inelastic collapse"));
+}
+
+#[test]
+fn version_names_the_commit_and_completions_and_the_man_page_are_generated() {
+    let o = gran(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+    let v = text(&o.stdout);
+    let head = Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(repo(""))
+        .output()
+        .map(|o| text(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    // Built in this checkout: the commit is its HEAD (or says it was built outside git).
+    assert!(
+        v.starts_with("gran-node 0.")
+            && (v.contains(&format!("commit {head}")) || v.contains("outside git")),
+        "{v} (HEAD {head})"
+    );
+    for (shell, marker) in [
+        ("bash", "complete -F"),
+        ("zsh", "#compdef gran-node"),
+        ("fish", "complete -c gran-node"),
+    ] {
+        let o = gran(&["completions", shell]);
+        assert_eq!(o.status.code(), Some(0), "{shell}");
+        let s = text(&o.stdout);
+        assert!(
+            s.contains(marker) && s.contains("submit") && s.contains("--scene"),
+            "{shell}: {s:.200}"
+        );
+    }
+    if Command::new("bash").arg("--version").output().is_ok() {
+        // bash itself loads the script and completes a subcommand from it.
+        let script = text(&gran(&["completions", "bash"]).stdout);
+        let function = script
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("complete -F "))
+            .and_then(|r| r.split_whitespace().next())
+            .expect("complete -F FUNCTION");
+        let probe = format!(
+            "{script}\nCOMP_WORDS=(gran-node ana); COMP_CWORD=1; COMP_LINE='gran-node ana'; COMP_POINT=13; {function} gran-node ana gran-node; echo \"${{COMPREPLY[@]}}\""
+        );
+        let o = Command::new("bash")
+            .arg("-c")
+            .arg(probe)
+            .output()
+            .expect("bash");
+        assert!(
+            text(&o.stdout).contains("analyze"),
+            "{}{}",
+            text(&o.stdout),
+            text(&o.stderr)
+        );
+    }
+    let o = gran(&["man"]);
+    assert_eq!(o.status.code(), Some(0));
+    let m = text(&o.stdout);
+    assert!(
+        m.starts_with(".ie") || m.contains(".TH gran-node"),
+        "{m:.200}"
+    );
+    assert!(
+        m.contains("submit") && m.contains("analyze"),
+        "man page lists the subcommands"
+    );
+    if Command::new("man").arg("--version").output().is_ok() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let page = dir.path().join("gran-node.1");
+        std::fs::write(&page, &o.stdout).unwrap();
+        let r = Command::new("man")
+            .arg("-l")
+            .arg(&page)
+            .env("MANPAGER", "cat")
+            .env("COLUMNS", "100")
+            .output()
+            .expect("man");
+        assert!(
+            r.status.success() && text(&r.stdout).contains("gran-node"),
+            "{}",
+            text(&r.stderr)
+        );
+    }
 }

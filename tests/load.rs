@@ -73,12 +73,12 @@ fn five_engines_at_once_lose_nothing_and_the_listeners_stay_bounded() {
         rec_peak = rec_peak.max(peak_rss(rec_pid).unwrap_or(0));
         an_peak = an_peak.max(peak_rss(an_pid).unwrap_or(0));
         for slot in left.iter_mut() {
-            if let Some(p) = slot {
-                if p.0.try_wait().expect("wait").is_some() {
-                    let o = finish(slot.take().expect("engine"), Duration::from_secs(1));
-                    if !o.status.success() {
-                        failed.push(String::from_utf8_lossy(&o.stderr).into_owned());
-                    }
+            if let Some(p) = slot
+                && p.0.try_wait().expect("wait").is_some()
+            {
+                let o = finish(slot.take().expect("engine"), Duration::from_secs(1));
+                if !o.status.success() {
+                    failed.push(String::from_utf8_lossy(&o.stderr).into_owned());
                 }
             }
         }

@@ -74,6 +74,16 @@ fn a_small_suite_runs_end_to_end_and_reports_theory() {
     ] {
         assert!(html.contains(want), "index.html lacks {want}");
     }
+    // No null: an absent number is a dash with the analysis's reason (the stable box
+    // never clusters, so it has no tau_st); a caption under each of the ten figures and a
+    // reading per scene.
+    assert!(!html.contains("null"), "index.html prints null");
+    assert!(
+        html.contains("— (no clustering seen"),
+        "no reason for the absent tau_st"
+    );
+    assert_eq!(html.matches("<figcaption>").count(), 10, "captions");
+    assert_eq!(html.matches("class=\"reading\"").count(), 2, "readings");
     // The field strips of run 0 of each scene, then the page in a real browser: every
     // image loads, no console error, no wider than a 1280 px window.
     for scene in ["small-hcs/md", "small-dsmc-hcs/dsmc"] {

@@ -8,6 +8,7 @@ mod bus;
 mod bus_faults;
 mod cli;
 mod config_files;
+mod docs;
 mod dsmc_physics;
 mod engine_contract;
 mod engine_faults;

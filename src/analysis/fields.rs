@@ -138,7 +138,7 @@ mod tests {
         let (pos, mut vel) = gas(n, l, 4);
         for (p, v) in pos.iter().zip(vel.iter_mut()) {
             let column = (p.x * GRID as f64 / l) as usize;
-            v.x += if column % 2 == 0 { 1.0 } else { -1.0 };
+            v.x += if column.is_multiple_of(2) { 1.0 } else { -1.0 };
         }
         let s = snapshot_stats(&pos, &vel, l, 1.0);
         assert!(

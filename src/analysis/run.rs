@@ -171,10 +171,10 @@ impl RunAnalysis {
                 for (h, snap) in std::mem::take(&mut self.pending) {
                     // Checked now that the start it must agree with is known.
                     let snap = Body::Snapshot(snap);
-                    if bounds.check(&snap).is_ok() {
-                        if let Body::Snapshot(snap) = snap {
-                            self.snapshot(&h, &snap);
-                        }
+                    if bounds.check(&snap).is_ok()
+                        && let Body::Snapshot(snap) = snap
+                    {
+                        self.snapshot(&h, &snap);
                     }
                 }
             }

@@ -54,21 +54,21 @@ impl BusSink {
     /// Publishes what is still queued, stops the thread, and returns the first error.
     pub fn close(mut self) -> anyhow::Result<()> {
         self.queue.close();
-        if let Some(w) = self.worker.take() {
-            if w.join().is_err() {
-                self.error.get_or_insert(anyhow::anyhow!(
-                    "{}: the publishing thread panicked",
-                    self.name()
-                ));
-            }
+        if let Some(w) = self.worker.take()
+            && w.join().is_err()
+        {
+            self.error.get_or_insert(anyhow::anyhow!(
+                "{}: the publishing thread panicked",
+                self.name()
+            ));
         }
         if let Some(e) = self.failed.lock().ok().and_then(|mut f| f.take()) {
             self.error.get_or_insert(e);
         }
-        if self.error.is_none() {
-            if let Err(e) = self.wait_for_acks() {
-                self.error = Some(e);
-            }
+        if self.error.is_none()
+            && let Err(e) = self.wait_for_acks()
+        {
+            self.error = Some(e);
         }
         self.error.map_or(Ok(()), Err)
     }
@@ -148,16 +148,16 @@ fn publisher(
             if dead {
                 continue; // Keep draining so that the engine never blocks on a dead queue.
             }
-            if let Some((w, who)) = &watch {
-                if let Err(gone) = w.wait_back(who) {
-                    fail(anyhow::anyhow!(
-                        "the {gone} node went away mid-run (--wait-for {gone}) and did not \
+            if let Some((w, who)) = &watch
+                && let Err(gone) = w.wait_back(who)
+            {
+                fail(anyhow::anyhow!(
+                    "the {gone} node went away mid-run (--wait-for {gone}) and did not \
                          come back within {:.0} s; stopping rather than publishing into the void",
-                        w.rejoin().as_secs_f64()
-                    ));
-                    dead = true;
-                    continue;
-                }
+                    w.rejoin().as_secs_f64()
+                ));
+                dead = true;
+                continue;
             }
             if let Err(e) = transport::put(&session, &key, kind, bytes) {
                 fail(e);
@@ -319,10 +319,10 @@ fn ack_subscribers(
                 if s.payload().to_bytes().as_ref() != producer.to_le_bytes() {
                     return; // Another copy's end (or a stray): not this run's.
                 }
-                if let Some(role) = RunKey::ack_role(s.key_expr().as_str()) {
-                    if let Ok(mut set) = a.lock() {
-                        set.insert(role.to_string());
-                    }
+                if let Some(role) = RunKey::ack_role(s.key_expr().as_str())
+                    && let Ok(mut set) = a.lock()
+                {
+                    set.insert(role.to_string());
                 }
             })
             .wait()

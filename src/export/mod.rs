@@ -143,13 +143,12 @@ pub fn frames<R: Read>(
             },
             Body::Cells(c) if filter.tau(h.tau) => {
                 let ok = |r: &&mut Run| r.producer == h.producer;
-                if let Some(run) = runs.get_mut(&rk).filter(ok) {
-                    if Bounds::of(&run.start)
+                if let Some(run) = runs.get_mut(&rk).filter(ok)
+                    && Bounds::of(&run.start)
                         .check(&Body::Cells(c.clone()))
                         .is_ok()
-                    {
-                        run.cells.insert(c.index);
-                    }
+                {
+                    run.cells.insert(c.index);
                 }
             }
             Body::Snapshot(s) if filter.tau(h.tau) => {

@@ -166,7 +166,7 @@ impl Snapshot {
 impl Check for Snapshot {
     fn check(&self) -> Result<(), String> {
         let per = SNAPSHOT_BYTES_PER_PARTICLE;
-        if self.data.len() % per != 0 {
+        if !self.data.len().is_multiple_of(per) {
             return Err(format!(
                 "data of {} bytes is not a multiple of {per}",
                 self.data.len()
@@ -224,7 +224,7 @@ impl CollisionBatch {
 impl Check for CollisionBatch {
     fn check(&self) -> Result<(), String> {
         let per = RECORD_BYTES;
-        if self.records.len() % per != 0 {
+        if !self.records.len().is_multiple_of(per) {
             return Err(format!(
                 "records of {} bytes are not a multiple of {per}",
                 self.records.len()

@@ -2,7 +2,7 @@
 //!
 //! This module owns the *reference numbers* that the simulations are tested against: pure
 //! functions of the physical parameters, with no state and no simulation. Every formula is quoted
-//! from `shared/research/theory.md` (which derives or checks each of them in `theory.py`), and the
+//! from `docs/theory/theory.md` (which derives or checks each of them in `docs/theory/theory.py`), and the
 //! unit tests compare each function with `tests/data/theory_values.json`, a verbatim copy of the
 //! numbers that script computed.
 //!

@@ -9,7 +9,7 @@ const CELLS: usize = 900;
 /// Relative tolerance for every comparison with theory_values.json.
 const REL: f64 = 1e-6;
 
-/// The reference numbers written by shared/research/theory.py (verbatim copy).
+/// The reference numbers written by docs/theory/theory.py (verbatim copy).
 fn reference() -> Value {
     serde_json::from_str(include_str!("../../tests/data/theory_values.json"))
         .expect("theory_values.json parses")

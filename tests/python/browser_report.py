@@ -3,7 +3,9 @@
 Usage: browser_report.py INDEX_HTML SCREENSHOT_PNG
 
 Fails (exit 1, one line per problem) on any <img> that did not load (naturalWidth 0), on
-any console error, and on a page wider than the 1280 px window (scrollWidth). Saves a
+any console error, on a page wider than the 1280 px window (scrollWidth), on a figure
+without a caption and on a table cell that reads null (an absent number must be a dash
+with its reason). Saves a
 screenshot of the page either way. Needs chromium and chromium-driver (Debian) and
 selenium (tests/python/requirements.txt).
 """
@@ -41,6 +43,22 @@ def main() -> int:
         for src, width in images:
             if width == 0:
                 problems.append(f"image did not load: {src}")
+        figures = d.execute_script(
+            "return [...document.querySelectorAll('figure')].map(f =>"
+            " [f.querySelector('img') ? f.querySelector('img').getAttribute('src') : '',"
+            "  f.querySelector('figcaption') ? f.querySelector('figcaption').innerText.trim() : '']);"
+        )
+        if not figures:
+            problems.append("no figures with captions")
+        for src, caption in figures:
+            if not caption:
+                problems.append(f"figure without a caption: {src}")
+        cells = d.execute_script(
+            "return [...document.querySelectorAll('td')].map(c => c.innerText.trim());"
+        )
+        for c in cells:
+            if c in ("null", "NaN", "undefined") or "null" in c.split():
+                problems.append(f"table cell reads {c!r}")
         width = d.execute_script("return document.documentElement.scrollWidth;")
         if width > 1280:
             problems.append(f"page is {width} px wide at a 1280 px window")

@@ -22,7 +22,7 @@
 
 mod schema;
 
-pub use schema::{Numbers, Summary, Windows};
+pub use schema::{Absent, Numbers, Reasons, Summary, Windows};
 
 use super::run::RunAnalysis;
 use super::stats::Est;
@@ -41,6 +41,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
             scene: scene.into(),
             engine: engine.into(),
             missing: vec!["run_start".into()],
+            absent: Reasons::of(&Numbers::default(), |_| Absent::NoRuns),
             ..Summary::default()
         };
     };
@@ -162,6 +163,11 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         ..Windows::default()
     };
     derived.fill(&mut numbers, &mut windows);
+    let why = Why {
+        clustered: super::derived::clustered(runs),
+        md,
+    };
+    let absent = Reasons::of(&numbers, |k| why.of(k));
     Summary {
         scene: scene.into(),
         engine: engine.into(),
@@ -175,5 +181,29 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         windows,
         complete: missing.is_empty(),
         missing,
+        absent,
+    }
+}
+
+/// What decides why a number is absent.
+struct Why {
+    clustered: bool,
+    md: bool,
+}
+
+impl Why {
+    /// The reason number `key` of [`Numbers`] is absent.
+    fn of(&self, key: &str) -> Absent {
+        let of_clustering = ["tau_st", "tau_star", "a2_max", "s_n", "t_over_haff"];
+        if key.starts_with("g_contact") && !self.md {
+            Absent::MdOnly
+        } else if of_clustering.iter().any(|p| key.starts_with(p)) {
+            match self.clustered {
+                false => Absent::NoClustering,
+                true => Absent::NotFound,
+            }
+        } else {
+            Absent::WindowNotReached
+        }
     }
 }

@@ -24,6 +24,23 @@ macro_rules! numbers {
             $(#[serde(default)] $name: Option<f64>, #[serde(default)] $err: Option<f64>,)*
         }
 
+        /// Why each number of [`Numbers`] that is absent is absent (None: present).
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        pub struct Reasons {
+            $($(#[doc = $doc])+
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub $name: Option<Absent>,)*
+        }
+
+        impl Reasons {
+            /// The reason of every number `numbers` lacks, given by `why` from its key.
+            pub fn of(numbers: &Numbers, why: impl Fn(&str) -> Absent) -> Self {
+                Reasons {
+                    $($name: numbers.$name.is_none().then(|| why(stringify!($name))),)*
+                }
+            }
+        }
+
         impl From<Flat> for Numbers {
             fn from(f: Flat) -> Self {
                 Numbers {
@@ -132,6 +149,40 @@ pub struct Summary {
     /// What is missing, one line per run.
     #[serde(default)]
     pub missing: Vec<String>,
+    /// Why each absent number (a key of [`Numbers`] that is null) is absent.
+    #[serde(default)]
+    pub absent: Reasons,
+}
+
+/// Why a number of a summary does not exist: decided by the analysis, so that a reader
+/// (the report, a script) never has to guess.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Absent {
+    /// The gas stayed homogeneous: no clustering, so no tau_st, tau\* or s_n.
+    NoClustering,
+    /// It clustered, but the rule found no value (no plateau end, or no a2 rise).
+    NotFound,
+    /// The runs never reached the window the number is measured in (the warm-up or the
+    /// HCS plateau held no complete Delta tau window, or no snapshot fell in it).
+    WindowNotReached,
+    /// The number exists for MD only (DSMC has no pair correlation: g = 1).
+    MdOnly,
+    /// No run of the scene was seen at all.
+    NoRuns,
+}
+
+impl Absent {
+    /// The reason in words, for a table.
+    pub fn words(self) -> &'static str {
+        match self {
+            Absent::NoClustering => "no clustering seen: the homogeneous state stayed stable",
+            Absent::NotFound => "clustered, but the rule found no value",
+            Absent::WindowNotReached => "no complete window to measure it in",
+            Absent::MdOnly => "MD only: DSMC has no pair correlation",
+            Absent::NoRuns => "no run seen",
+        }
+    }
 }
 
 impl Summary {

@@ -148,10 +148,10 @@ impl Md {
             if let Some(c) = self.collapse_check(i, j) {
                 return self.report(Outcome::Collapsed(c));
             }
-            if self.collisions >= self.plan.next_collisions {
-                if let Some(out) = self.snapshots_due(obs) {
-                    return self.report(out);
-                }
+            if self.collisions >= self.plan.next_collisions
+                && let Some(out) = self.snapshots_due(obs)
+            {
+                return self.report(out);
             }
         }
     }

@@ -292,25 +292,25 @@ fn recordings(inputs: &[PathBuf]) -> anyhow::Result<(Analyzer, Option<String>)> 
             }
         }
     }
-    if damage.is_none() {
-        if let Some(r) = an.ledger.rejects.summary() {
-            damage = Some(format!(
-                "{}: {r}: damaged or foreign data; the rest was analysed",
-                names(inputs)
-            ));
-        }
+    if damage.is_none()
+        && let Some(r) = an.ledger.rejects.summary()
+    {
+        damage = Some(format!(
+            "{}: {r}: damaged or foreign data; the rest was analysed",
+            names(inputs)
+        ));
     }
-    if damage.is_none() {
-        if let Some((rk, r)) = an.runs().find(|(_, r)| r.audit.corrupted()) {
-            damage = Some(format!(
-                "{}: run {}/{}/{} is damaged: {}; it was analysed as received",
-                names(inputs),
-                rk.scene,
-                rk.engine,
-                rk.run,
-                r.audit.verdict().err().unwrap_or_default()
-            ));
-        }
+    if damage.is_none()
+        && let Some((rk, r)) = an.runs().find(|(_, r)| r.audit.corrupted())
+    {
+        damage = Some(format!(
+            "{}: run {}/{}/{} is damaged: {}; it was analysed as received",
+            names(inputs),
+            rk.scene,
+            rk.engine,
+            rk.run,
+            r.audit.verdict().err().unwrap_or_default()
+        ));
     }
     Ok((an, damage))
 }

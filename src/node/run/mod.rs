@@ -16,6 +16,7 @@
 
 pub(crate) mod children;
 pub(crate) mod report;
+pub(crate) mod table;
 
 use crate::config::{EngineKind, Scene};
 use crate::node::run::children::Children;

@@ -148,10 +148,10 @@ struct Feed<'a>(&'a mut RunAnalysis);
 
 impl Sink for Feed<'_> {
     fn send(&mut self, _: Kind, m: Vec<u8>) -> Control {
-        if let Ok((h, b)) = protocol::decode(&m) {
-            if h.kind != Kind::Status {
-                self.0.add(&h, &b, &m);
-            }
+        if let Ok((h, b)) = protocol::decode(&m)
+            && h.kind != Kind::Status
+        {
+            self.0.add(&h, &b, &m);
         }
         Control::Continue
     }
