@@ -75,12 +75,14 @@ pub enum Command {
     Info(node::files::InfoArgs),
     /// Save every readable message of a recording whose recorder was killed.
     Recover(node::files::RecoverArgs),
-    /// Export a recording's particle data as H5MD or extended XYZ (OVITO, ASE, h5py).
+    /// Export a recording's particle data: GSD (OVITO, MDAnalysis, freud), H5MD (h5py),
+    /// extended XYZ (ASE).
     ///
-    /// Every full snapshot of the chosen runs becomes a frame (positions, real
-    /// velocities, T and a2); reduced snapshots (cell sums only) are skipped and counted.
-    /// With --scene and --run, --out is the file; otherwise a folder with one file per
-    /// run. An output that is the input is refused (exit 2).
+    /// Every full snapshot of the copy of each run the analysis uses becomes a frame
+    /// (positions, real velocities, tau, T and a2, the pairs at contact); reduced
+    /// snapshots (cell sums only) are skipped and counted. --out NAME.<ext>, or --scene
+    /// with --run, is one file (one run must match); otherwise a folder with one file per
+    /// run. Files appear only when whole. An output that is the input is refused (exit 2).
     Export(node::files::export::ExportArgs),
     /// Run a suite on a Slurm cluster: job arrays, with the bus spanning the nodes.
     ///

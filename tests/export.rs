@@ -17,7 +17,7 @@ fn export(args: &[&std::ffi::OsStr]) -> std::process::Output {
 
 #[cfg(feature = "h5md")]
 #[test]
-fn h5md_and_extxyz_read_back_in_h5py_and_ase_with_the_recorded_values() {
+fn every_format_reads_back_in_the_fields_tools_with_the_recorded_values() {
     let dir = tempfile::tempdir().expect("tempdir");
     let demo = repo("recordings/demo.mcap");
     let (h5, xyz) = (dir.path().join("demo.h5"), dir.path().join("demo.xyz"));
@@ -40,6 +40,30 @@ fn h5md_and_extxyz_read_back_in_h5py_and_ase_with_the_recorded_values() {
         .args([demo.as_os_str(), h5.as_os_str(), xyz.as_os_str()])
         .output()
         .expect("python3 (.ci/run installs h5py and ase)");
+    assert!(
+        check.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&check.stdout),
+        String::from_utf8_lossy(&check.stderr)
+    );
+    // GSD in gsd, MDAnalysis, freud and OVITO (a headless Tachyon render of frame 0),
+    // against the H5MD values.
+    let gsd = dir.path().join("demo.gsd");
+    let o = export(&[
+        demo.as_os_str(),
+        "--format".as_ref(),
+        "gsd".as_ref(),
+        "--out".as_ref(),
+        gsd.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = repo("target/test-artefacts/demo-gsd-ovito.png");
+    std::fs::create_dir_all(png.parent().expect("dir")).expect("artefacts");
+    let check = std::process::Command::new("python3")
+        .arg(repo("tests/python/check_gsd.py"))
+        .args([gsd.as_os_str(), h5.as_os_str(), png.as_os_str()])
+        .output()
+        .expect("python3 (.ci/run installs gsd, MDAnalysis, freud and ovito)");
     assert!(
         check.status.success(),
         "{}{}",

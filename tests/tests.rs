@@ -13,6 +13,7 @@ mod dsmc_physics;
 mod engine_contract;
 mod engine_faults;
 mod export;
+mod export_rules;
 mod field;
 mod foxglove;
 mod golden;

@@ -167,6 +167,34 @@ fn publisher(
     })
 }
 
+/// The `[md]` knobs as a JSON object (the scene file's keys; null for an unset option).
+fn md_json(k: &crate::engine::md::MdKnobs) -> serde_json::Value {
+    serde_json::json!({
+        "cell_size": k.cell_size,
+        "tc": k.tc,
+        "collapse_collisions": k.collapse_collisions,
+        "collapse_window": k.collapse_window,
+        "rescale_below": k.rescale_below,
+        "overlap_tolerance": k.overlap_tolerance,
+        "renumber_every": k.renumber_every,
+    })
+}
+
+/// The `[dsmc]` knobs as a JSON object (the scene file's keys).
+fn dsmc_json(k: &crate::engine::dsmc::DsmcKnobs) -> serde_json::Value {
+    let model = match k.model {
+        crate::engine::dsmc::Model::Auto => "auto",
+        crate::engine::dsmc::Model::Homogeneous => "homogeneous",
+        crate::engine::dsmc::Model::Spatial => "spatial",
+    };
+    serde_json::json!({
+        "particles": k.particles,
+        "cell_size": k.cell_size,
+        "dt": k.dt,
+        "model": model,
+    })
+}
+
 /// The metadata of run `k` of `scene` as the first message carries it.
 pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
     let meta = crate::protocol::meta::SceneMeta {
@@ -174,10 +202,10 @@ pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
         box_side: Some(scene.box_side),
         collision_window: Some(scene.collision_window),
         density: Some(scene.density),
-        dsmc: Some(format!("{:?}", scene.dsmc)),
+        dsmc: Some(dsmc_json(&scene.dsmc)),
         engine: Some(engine.as_str().into()),
         full_snapshot_every: Some(scene.snapshot_every * f64::from(scene.full_every)),
-        md: Some(format!("{:?}", scene.md)),
+        md: Some(md_json(&scene.md)),
         particles: Some(scene.particles as u64),
         record_probability: Some(scene.record_probability),
         restitution: Some(scene.restitution),

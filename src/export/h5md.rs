@@ -2,9 +2,12 @@
 //!
 //! Owns: the layout of one run in one file — `h5md` (version, author, creator),
 //! `particles/all/box` (dimension 2, periodic boundaries, edges L L), time series
-//! `particles/all/{position,velocity}` and `observables/{temperature,a2}` as groups of
-//! `step` (binary collisions), `time` and `value`, grown by one frame at a time, and the
-//! scene in `parameters` (attributes, and the run start's scene JSON).
+//! `particles/all/{position,velocity}` and `observables/{tau,temperature,a2}` as groups
+//! of `step` (binary collisions), `time` and `value`, grown by one frame at a time, each
+//! `value` and `time` with its H5MD `unit` attribute (sigma = m = 1, T(0) = 1, so times
+//! are in t0 = sigma (m / T(0))^1/2); `observables/contact_pairs/value`, rows of
+//! (frame, i, j) for the pairs in contact at each frame (see [`super::contacts`]); and
+//! the scene in `parameters` (attributes, and the run start's scene JSON).
 
 use super::Frame;
 use crate::protocol::RunStart;
@@ -28,6 +31,8 @@ pub struct H5md {
     velocity: Series,
     temperature: Series,
     a2: Series,
+    tau: Series,
+    contacts: Dataset,
     n: usize,
     frames: usize,
 }
@@ -36,7 +41,7 @@ fn text(s: &str) -> anyhow::Result<VarLenUnicode> {
     VarLenUnicode::from_str(s).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-fn attr_str(g: &Group, name: &str, v: &str) -> anyhow::Result<()> {
+fn attr_str(g: &hdf5::Location, name: &str, v: &str) -> anyhow::Result<()> {
     g.new_attr::<VarLenUnicode>()
         .shape(())
         .create(name)?
@@ -44,8 +49,16 @@ fn attr_str(g: &Group, name: &str, v: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A series in `g` whose values have per-frame shape `shape` (empty: scalars).
-fn series(g: &Group, shape: &[usize]) -> anyhow::Result<Series> {
+/// A series in `g` whose values have per-frame shape `shape` (empty: scalars), values
+/// in `unit`.
+fn series(g: &Group, shape: &[usize], unit: &str) -> anyhow::Result<Series> {
+    let s = bare_series(g, shape)?;
+    attr_str(&s.value, "unit", unit)?;
+    attr_str(&s.time, "unit", "t0")?;
+    Ok(s)
+}
+
+fn bare_series(g: &Group, shape: &[usize]) -> anyhow::Result<Series> {
     let step = g
         .new_dataset::<i64>()
         .shape((0..,))
@@ -110,7 +123,8 @@ impl H5md {
                 .shape(2)
                 .create("version")?
                 .write(&[1, 1])?;
-            attr_str(&h5md.create_group("author")?, "name", "gran-node export")?;
+            let author = h5md.create_group("author")?;
+            attr_str(&author, "name", "gran-node export")?;
             let creator = h5md.create_group("creator")?;
             attr_str(&creator, "name", "gran-node")?;
             attr_str(&creator, "version", env!("CARGO_PKG_VERSION"))?;
@@ -126,19 +140,25 @@ impl H5md {
                 .create("boundary")?
                 .write(&periodic)?;
             let l = start.box_side;
-            bx.new_dataset::<f64>()
-                .shape(2)
-                .create("edges")?
-                .write(&[l, l])?;
+            let edges = bx.new_dataset::<f64>().shape(2).create("edges")?;
+            edges.write(&[l, l])?;
+            attr_str(&edges, "unit", "sigma")?;
             let n = start.particles as usize;
             let obs = file.create_group("observables")?;
             let params = file.create_group("parameters")?;
             Self::scene(&params, start, engine)?;
             Ok(Self {
-                position: series(&all.create_group("position")?, &[n, 2])?,
-                velocity: series(&all.create_group("velocity")?, &[n, 2])?,
-                temperature: series(&obs.create_group("temperature")?, &[])?,
-                a2: series(&obs.create_group("a2")?, &[])?,
+                position: series(&all.create_group("position")?, &[n, 2], "sigma")?,
+                velocity: series(&all.create_group("velocity")?, &[n, 2], "sigma t0-1")?,
+                temperature: series(&obs.create_group("temperature")?, &[], "T0")?,
+                a2: series(&obs.create_group("a2")?, &[], "1")?,
+                tau: series(&obs.create_group("tau")?, &[], "1")?,
+                contacts: obs
+                    .create_group("contact_pairs")?
+                    .new_dataset::<i64>()
+                    .shape((0.., 3))
+                    .chunk((256, 3))
+                    .create("value")?,
                 file,
                 n,
                 frames: 0,
@@ -183,6 +203,19 @@ impl H5md {
         self.velocity.push(k, f, Some((&vel, self.n)), 0.0)?;
         self.temperature.push(k, f, None, f.temperature)?;
         self.a2.push(k, f, None, f.a2)?;
+        self.tau.push(k, f, None, f.tau)?;
+        if !f.contacts.is_empty() {
+            let at = self.contacts.shape()[0];
+            let rows: Vec<i64> = f
+                .contacts
+                .iter()
+                .flat_map(|&(i, j)| [k as i64, i64::from(i), i64::from(j)])
+                .collect();
+            self.contacts.resize((at + f.contacts.len(), 3))?;
+            let a = ndarray::ArrayView2::from_shape((f.contacts.len(), 3), &rows)?;
+            self.contacts
+                .write_slice(a, (at..at + f.contacts.len(), ..))?;
+        }
         self.frames += 1;
         Ok(())
     }

@@ -3,16 +3,20 @@
 //! Owns: turning the full snapshots of a recording into frames — parts joined in particle
 //! order (each part placed at its `first`), velocities in real units (the stored scale
 //! applied), T and a2 of each frame — filtered by scene, run and tau, with every message
-//! checked against its run start; and the writers ([`h5md`], [`extxyz`]). Reduced
+//! checked against its run start; and the writers ([`gsd`], [`h5md`], [`extxyz`]), with the pairs in contact of each
+//! frame ([`contacts`]). Reduced
 //! snapshots (per-cell sums only) have no particles and are counted as skipped.
 
+pub mod contacts;
 pub mod extxyz;
+pub mod gsd;
 #[cfg(feature = "h5md")]
 pub mod h5md;
 
 use crate::analysis::fields::snapshot_stats;
 use crate::protocol::keys::RunKey;
-use crate::protocol::ledger::Bounds;
+use crate::protocol::ledger::{Bounds, Ledger};
+use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Kind, RunStart, Snapshot, blob, decode};
 use crate::record::{RecordError, read};
 use glam::DVec2;
@@ -42,6 +46,8 @@ pub struct Frame {
     pub temperature: f64,
     /// Kurtosis a2.
     pub a2: f64,
+    /// The pairs in contact (ids, sorted): the pair that just collided at least, in MD.
+    pub contacts: Vec<(u32, u32)>,
 }
 
 /// Which frames to export.
@@ -56,7 +62,8 @@ pub struct Filter {
 }
 
 impl Filter {
-    fn run(&self, rk: &RunKey) -> bool {
+    /// Whether run `rk` is selected.
+    pub fn run(&self, rk: &RunKey) -> bool {
         self.scene.as_deref().is_none_or(|s| rk.scene.as_str() == s)
             && self.run.is_none_or(|r| rk.run == r)
     }
@@ -74,12 +81,23 @@ pub struct Tally {
     /// Reduced-only snapshots (cell sums, no full dump of the same index) of selected
     /// runs, skipped.
     pub reduced: u64,
-    /// Messages refused: undecodable, or not agreeing with their run start.
+    /// Messages refused: undecodable, not agreeing with their run start, or a part
+    /// overlapping one already received.
     pub refused: u64,
     /// Snapshots left unfinished (parts missing).
     pub unfinished: u64,
-    /// Messages of a second copy of a run (another producer), left out.
+    /// Messages of a copy of a run other than the one the analysis uses, left out.
     pub other_copies: u64,
+    /// Runs refused because their frames would not fit the memory budget, one line each.
+    pub too_big: Vec<String>,
+}
+
+/// What the reader hands on: a whole frame, or the end of a run (its file can close).
+pub enum Event {
+    /// A whole full snapshot.
+    Frame(Frame),
+    /// The run end of the copy being exported.
+    End,
 }
 
 /// A snapshot being joined.
@@ -87,8 +105,9 @@ struct Partial {
     pos: Vec<DVec2>,
     vel: Vec<DVec2>,
     filled: usize,
-    /// Part numbers received (a repeated part is ignored).
-    parts: std::collections::HashSet<u32>,
+    /// The particle ranges received, by first particle: a part overlapping one of them is
+    /// refused (never zero-filled, never double-counted).
+    ranges: BTreeMap<usize, usize>,
 }
 
 /// Per run copy: its start, the producer it came from, the snapshots being joined.
@@ -96,17 +115,43 @@ struct Run {
     start: RunStart,
     producer: u64,
     open: BTreeMap<i64, Partial>,
-    /// Indices with cell sums, and with a whole full dump.
     cells: std::collections::BTreeSet<i64>,
     full: std::collections::BTreeSet<i64>,
 }
 
-/// Reads every message of `r` and hands each whole full snapshot of a selected run to
-/// `out` with its run key and run start, in recording order.
+/// Bytes one run's frames need at most: [`OPEN`] snapshots of positions and velocities.
+pub fn bytes_needed(particles: u32) -> u64 {
+    u64::from(particles) * 2 * 16 * OPEN as u64
+}
+
+/// The copy of each run that the analysis uses (a first pass over the recording through
+/// the same ledger): the first that ended whole, else the first with a run start.
+pub fn chosen_copies<R: Read>(r: R) -> anyhow::Result<HashMap<RunKey, u64>> {
+    let mut ledger: Ledger<Audit> = Ledger::default();
+    for m in read(r) {
+        let m = match m {
+            Ok(m) => m,
+            Err(RecordError::Mcap(e)) => anyhow::bail!("the recording is damaged: {e}"),
+            Err(e) => return Err(e.into()),
+        };
+        ledger.admit(&m.key, &m.data);
+    }
+    Ok(ledger
+        .chosen_all()
+        .map(|(rk, c)| (rk.clone(), c.producer))
+        .collect())
+}
+
+/// Reads every message of `r` and hands each whole full snapshot of a selected run, and
+/// its run end, to `out` with its run key and run start, in recording order. Only the
+/// copy `chosen` names is read of each run; a run whose frames need more than `budget`
+/// bytes ([`bytes_needed`]) is refused before anything is allocated for it.
 pub fn frames<R: Read>(
     r: R,
     filter: &Filter,
-    mut out: impl FnMut(&RunKey, &RunStart, Frame) -> anyhow::Result<()>,
+    chosen: &HashMap<RunKey, u64>,
+    budget: u64,
+    mut out: impl FnMut(&RunKey, &RunStart, Event) -> anyhow::Result<()>,
 ) -> anyhow::Result<Tally> {
     let mut runs: HashMap<RunKey, Run> = HashMap::new();
     let mut t = Tally::default();
@@ -119,31 +164,48 @@ pub fn frames<R: Read>(
         let Some((rk, kind)) = RunKey::parse_data(&m.key) else {
             continue;
         };
-        if !filter.run(&rk) || !matches!(kind, Kind::RunStart | Kind::Snapshot | Kind::Cells) {
+        let wanted = matches!(
+            kind,
+            Kind::RunStart | Kind::Snapshot | Kind::Cells | Kind::RunEnd
+        );
+        if !filter.run(&rk) || !wanted {
             continue;
         }
         let Ok((h, body)) = decode(&m.data) else {
             t.refused += 1;
             continue;
         };
+        if chosen.get(&rk) != Some(&h.producer) {
+            t.other_copies += 1;
+            continue;
+        }
         match body {
-            Body::RunStart(s) => match runs.get(&rk) {
-                Some(r) if r.producer != h.producer => t.other_copies += 1,
-                Some(_) => {}
-                None => {
-                    let run = Run {
-                        start: s,
-                        producer: h.producer,
-                        open: BTreeMap::new(),
-                        cells: Default::default(),
-                        full: Default::default(),
-                    };
-                    runs.insert(rk, run);
+            Body::RunStart(s) if !runs.contains_key(&rk) => {
+                let need = bytes_needed(s.particles);
+                if need > budget {
+                    t.too_big.push(format!(
+                        "{}/{}/{}: {} particles need {:.2} GiB to join its frames, over the \
+                         budget of {:.2} GiB (--max-memory): not exported",
+                        rk.scene,
+                        rk.engine,
+                        rk.run,
+                        s.particles,
+                        need as f64 / (1u64 << 30) as f64,
+                        budget as f64 / (1u64 << 30) as f64
+                    ));
+                    continue;
                 }
-            },
+                let run = Run {
+                    start: s,
+                    producer: h.producer,
+                    open: BTreeMap::new(),
+                    cells: Default::default(),
+                    full: Default::default(),
+                };
+                runs.insert(rk, run);
+            }
             Body::Cells(c) if filter.tau(h.tau) => {
-                let ok = |r: &&mut Run| r.producer == h.producer;
-                if let Some(run) = runs.get_mut(&rk).filter(ok)
+                if let Some(run) = runs.get_mut(&rk)
                     && Bounds::of(&run.start)
                         .check(&Body::Cells(c.clone()))
                         .is_ok()
@@ -156,10 +218,6 @@ pub fn frames<R: Read>(
                     t.refused += 1;
                     continue;
                 };
-                if run.producer != h.producer {
-                    t.other_copies += 1;
-                    continue;
-                }
                 if Bounds::of(&run.start)
                     .check(&Body::Snapshot(s.clone()))
                     .is_err()
@@ -169,8 +227,14 @@ pub fn frames<R: Read>(
                 }
                 if let Some(f) = join(run, &s, h.tau, &mut t) {
                     run.full.insert(f.index);
-                    out(&rk, &run.start, f)?;
+                    out(&rk, &run.start, Event::Frame(f))?;
                     t.frames += 1;
+                }
+            }
+            Body::RunEnd(_) => {
+                if let Some(run) = runs.get(&rk) {
+                    debug_assert_eq!(run.producer, h.producer);
+                    out(&rk, &run.start, Event::End)?;
                 }
             }
             _ => {}
@@ -183,15 +247,19 @@ pub fn frames<R: Read>(
     Ok(t)
 }
 
-/// Adds one part; the whole frame once every particle of the snapshot has arrived.
+/// Adds one part; the whole frame once every particle of the snapshot has arrived. A
+/// part out of range, or overlapping a part already received, is refused.
 fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
     let n = run.start.particles as usize;
     let (pos, vel) = blob::decode_snapshot(&s.data);
     let first = s.first as usize;
-    if first.checked_add(pos.len()).is_none_or(|end| end > n) {
+    let Some(end) = first
+        .checked_add(pos.len())
+        .filter(|&e| e <= n && e > first)
+    else {
         t.refused += 1;
         return None;
-    }
+    };
     if !run.open.contains_key(&s.index) && run.open.len() >= OPEN {
         run.open.pop_first();
         t.unfinished += 1;
@@ -200,21 +268,25 @@ fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
         pos: vec![DVec2::ZERO; n],
         vel: vec![DVec2::ZERO; n],
         filled: 0,
-        parts: Default::default(),
+        ranges: BTreeMap::new(),
     });
-    if !p.parts.insert(s.part) {
+    let before = p.ranges.range(..end).next_back();
+    if before.is_some_and(|(_, &e)| e > first) {
+        t.refused += 1;
         return None;
     }
-    p.pos[first..first + pos.len()].copy_from_slice(&pos);
+    p.ranges.insert(first, end);
+    p.pos[first..end].copy_from_slice(&pos);
     for (k, v) in vel.iter().enumerate() {
         p.vel[first + k] = *v * s.velocity_scale;
     }
-    p.filled += pos.len();
+    p.filled += end - first;
     if p.filled < n {
         return None;
     }
     let p = run.open.remove(&s.index)?;
     let st = snapshot_stats(&p.pos, &p.vel, run.start.box_side, 1.0);
+    let contacts = contacts::contacts(&p.pos, run.start.box_side);
     Some(Frame {
         index: s.index,
         tau,
@@ -224,5 +296,6 @@ fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
         vel: p.vel,
         temperature: st.temperature,
         a2: st.a2,
+        contacts,
     })
 }

@@ -29,18 +29,18 @@ pub struct SceneMeta {
     /// The scene's number density n (DSMC's simulated particles per area differ).
     #[serde(default, deserialize_with = "lenient")]
     pub density: Option<f64>,
-    /// The DSMC knobs, as text.
+    /// The DSMC knobs (`[dsmc]` after defaults), a JSON object (text in older recordings).
     #[serde(default, deserialize_with = "lenient")]
-    pub dsmc: Option<String>,
+    pub dsmc: Option<serde_json::Value>,
     /// Engine name.
     #[serde(default, deserialize_with = "lenient")]
     pub engine: Option<String>,
     /// Tau between full snapshots.
     #[serde(default, deserialize_with = "lenient")]
     pub full_snapshot_every: Option<f64>,
-    /// The MD knobs, as text.
+    /// The MD knobs (`[md]` after defaults), a JSON object (text in older recordings).
     #[serde(default, deserialize_with = "lenient")]
-    pub md: Option<String>,
+    pub md: Option<serde_json::Value>,
     /// The scene's disks (DSMC: the real particles it stands for).
     #[serde(default, deserialize_with = "lenient")]
     pub particles: Option<u64>,

@@ -6,8 +6,11 @@ Usage: check_export.py RECORDING.mcap RUN.h5 RUN.xyz
   periodic boundaries and edges, position and velocity as step/time/value, observables T
   and a2, the scene in parameters); the first frame's values equal those the independent
   reader `read_recording.py` decodes from the recording (velocities times the stored scale).
+  Every value and time dataset has a `unit`; tau is an observable and the scene JSON
+  holds the [md] knobs as an object; the contact pairs of each frame are at contact.
 - ase.io.read(..., index=':'): every frame of the extended XYZ file, with the positions and
-  the cell of the H5MD file.
+  the cell of the H5MD file, velocities (read through momenta and masses) equal to the
+  H5MD velocities and non-zero, radius 0.5, and the frame's contact pairs.
 Prints a JSON summary; exit 1 (with the reason) on any mismatch.
 """
 
@@ -48,6 +51,22 @@ def main(recording, h5, xyz):
         t = f["observables/temperature/value"][0]
         assert abs(t - 0.5 * np.mean(np.sum(v0 ** 2, axis=1))) < 1e-12 * t, t
         positions = pos["value"][()]
+        velocities = vel["value"][()]
+        for name in ("particles/all/position", "particles/all/velocity", "observables/temperature",
+                     "observables/a2", "observables/tau"):
+            for d in ("value", "time"):
+                assert "unit" in f[name][d].attrs, f"{name}/{d} has no unit"
+        assert f["particles/all/position/value"].attrs["unit"] in ("sigma", b"sigma")
+        taus = f["observables/tau/value"][()]
+        assert len(taus) == frames and np.all(np.diff(taus) > 0), taus
+        scene = json.loads(f["parameters"].attrs["scene_json"])
+        assert isinstance(scene["md"], dict) and "collapse_collisions" in scene["md"], scene["md"]
+        pairs = f["observables/contact_pairs/value"][()]
+        assert len(pairs) >= 1, "no contact pair at all (MD frames are taken at a collision)"
+        for k, i, j in pairs:
+            d = positions[k][i] - positions[k][j]
+            d -= edges * np.round(d / edges)
+            assert abs(np.hypot(*d) - 1.0) < 1e-9, (k, i, j)
     atoms = ase.io.read(xyz, index=":")
     assert len(atoms) == frames, (len(atoms), frames)
     for k, a in enumerate(atoms):
@@ -55,6 +74,14 @@ def main(recording, h5, xyz):
         assert np.all(a.positions[:, 2] == 0.0)
         assert np.allclose(a.cell.array, np.diag([edges[0], edges[1], 1.0]), rtol=0, atol=0)
         assert list(a.pbc) == [True, True, False]
+        v = a.get_velocities()
+        assert np.any(v != 0) and np.allclose(v[:, :2], velocities[k], rtol=1e-14, atol=0), f"frame {k} velocities"
+        assert np.all(a.arrays["radius"] == 0.5)
+        assert abs(a.info["tau"] - taus[k]) == 0, (a.info["tau"], taus[k])
+        mine = [tuple(map(int, p[1:])) for p in pairs if p[0] == k]
+        v = a.info.get("contact_pairs", "")
+        listed = [int(x) for x in (v.split() if isinstance(v, str) else np.atleast_1d(v).ravel())]
+        assert [tuple(listed[i:i + 2]) for i in range(0, len(listed), 2)] == mine, (listed, mine)
     print(json.dumps({"frames": frames, "particles": n, "box": list(map(float, edges))}))
 
 
