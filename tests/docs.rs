@@ -1,5 +1,5 @@
-//! The docs stay true to the repository and the program: README.md, ARCHITECTURE.md and
-//! every page of `docs/`.
+//! The docs stay true to the repository and the program: README.md, ARCHITECTURE.md,
+//! python/README.md and every page of `docs/`.
 //!
 //! - every relative link and image resolves: the file exists, and a `#anchor` names a
 //!   heading of the target page (GitHub's slugs);
@@ -18,7 +18,11 @@ use std::path::{Path, PathBuf};
 
 /// The Markdown files checked, relative to the repository.
 fn pages() -> Vec<PathBuf> {
-    let mut out = vec![PathBuf::from("README.md"), PathBuf::from("ARCHITECTURE.md")];
+    let mut out = vec![
+        PathBuf::from("README.md"),
+        PathBuf::from("ARCHITECTURE.md"),
+        PathBuf::from("python/README.md"),
+    ];
     let mut stack = vec![repo("docs")];
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).expect("docs/") {
@@ -142,8 +146,9 @@ fn every_link_and_image_resolves() {
 }
 
 /// Top-level entries of the repository a path in the docs may start at.
-const ROOTS: [&str; 10] = [
+const ROOTS: [&str; 11] = [
     "src/",
+    "python/",
     "tests/",
     "nodes/",
     "docs/",

@@ -1,0 +1,152 @@
+"""The Python package on real recordings and real analysis outputs made by gran-node.
+
+The binary is $GRAN_NODE_BIN, else target/debug/gran-node of this checkout (built by
+`cargo test`, which `.ci/run` runs first).
+"""
+
+import os
+import pathlib
+import struct
+import subprocess
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+import gran_node
+from gran_node.wire import HEADER
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+DEMO = REPO / "recordings" / "demo.mcap"
+BIN = os.environ.get("GRAN_NODE_BIN", str(REPO / "target" / "debug" / "gran-node"))
+
+
+def gran(*args, **kw):
+    return subprocess.run([BIN, *map(str, args)], check=True, capture_output=True, text=True, **kw)
+
+
+def xyz_frames(path):
+    """Positions and velocities of every frame of an extended XYZ export."""
+    lines, out, at = pathlib.Path(path).read_text().splitlines(), [], 0
+    while at < len(lines):
+        n = int(lines[at])
+        rows = np.array([[float(x) for x in l.split()[1:]] for l in lines[at + 2:at + 2 + n]])
+        out.append((rows[:, :2], rows[:, 3:5]))
+        at += n + 2
+    return out
+
+
+def test_the_demo_reads_as_the_rust_exporter_reads_it(tmp_path):
+    rec = gran_node.open(DEMO)
+    assert [(r.scene, r.engine, r.run, len(r.copies)) for r in rec.runs] == [("demo", "md", 0, 1)]
+    copy = rec.run("demo").chosen
+    assert copy.clean and copy.end["outcome"] == 0
+    assert copy.scene["density"] == 0.0125 and isinstance(copy.scene["md"], dict)
+    snaps = list(copy.snapshots())
+    assert len(snaps) == copy.end["snapshots"] == 23
+    # The same frames, bit for bit, as `gran-node export` writes them (shortest round-trip
+    # floats): positions and real velocities.
+    out = tmp_path / "demo.xyz"
+    gran("export", DEMO, "--format", "extxyz", "--out", out)
+    frames = xyz_frames(out)
+    assert len(frames) == len(snaps)
+    for s, (pos, vel) in zip(snaps, frames):
+        assert np.array_equal(s["pos"], pos) and np.array_equal(s["vel"], vel), s["tau"]
+    batches = list(copy.collisions())
+    assert len(batches) == copy.end["batches"]
+    assert sum(len(b["records"]) for b in batches) == copy.end["collisions"]
+    assert np.all(batches[0]["records"]["v0"] > 0)
+
+
+def write_recording(dst, messages):
+    """Writes `messages` ((topic, encoding, schema, data, log_time), in order) to `dst`."""
+    with open(dst, "wb") as g:
+        w = Writer(g)
+        w.start()
+        channels, schemas = {}, {}
+        for topic, encoding, schema, data, t in messages:
+            if schema is not None and schema.name not in schemas:
+                schemas[schema.name] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if topic not in channels:
+                sid = schemas.get(schema.name, 0) if schema is not None else 0
+                channels[topic] = w.register_channel(topic, encoding, sid)
+            w.add_message(channels[topic], t, data, t)
+        w.finish()
+
+
+def test_a_killed_copy_first_is_not_the_run_the_clean_one_is(tmp_path):
+    with open(DEMO, "rb") as f:
+        msgs = [(c.topic, c.message_encoding, s, m.data, m.log_time)
+                for s, c, m in make_reader(f).iter_messages()]
+    # A killed attempt first (producer 7, the first half of the messages, no run end),
+    # then the whole clean copy.
+    killed = [(t, e, s, d[:12] + struct.pack("<Q", 7) + d[20:], lt)
+              for t, e, s, d, lt in msgs[:len(msgs) // 2]]
+    path = tmp_path / "two.mcap"
+    write_recording(path, killed + msgs)
+    run = gran_node.open(path).run("demo")
+    assert [c.producer for c in run.copies][0] == 7 and len(run.copies) == 2
+    assert not run.copies[0].clean and run.copies[1].clean
+    assert run.chosen is run.copies[1]
+    assert len(list(run.chosen.snapshots())) == 23
+    # The Rust side picks the same copy: its export has all 23 frames.
+    out = tmp_path / "two.xyz"
+    gran("export", path, "--format", "extxyz", "--out", out)
+    assert len(xyz_frames(out)) == 23
+
+
+def test_reduced_snapshots_and_analysis_results_of_a_real_run(tmp_path):
+    scene = tmp_path / "cells.toml"
+    scene.write_text((REPO / "nodes" / "small-elastic.toml").read_text()
+                     .replace('name = "small-elastic"', 'name = "cells"')
+                     .replace("tau_max = 20.0", "tau_max = 4.0")
+                     .replace("collision_window = 5.0", "collision_window = 2.0")
+                     + "\n[output]\nfull_snapshot_every = 2.0\n")
+    out = tmp_path / "out"
+    gran("run", scene, "--out", out, timeout=300)
+    copy = gran_node.open(out / "recording.mcap").run("cells").chosen
+    assert copy.clean
+    cells, snaps = list(copy.cells()), list(copy.snapshots())
+    # Snapshots at tau = -10 ... 4: cells at every one, full dumps at even ones.
+    assert len(cells) == 15 and len(snaps) == 8, (len(cells), len(snaps))
+    for c in cells:
+        assert c["sums"].shape == (30, 30) and c["sums"]["count"].sum() == 1000
+    status = list(copy.status())
+    assert all(s["collisions"] >= 0 for s in status)
+    res = gran_node.results(out / "analysis")
+    g = res["cells"]
+    assert len(g.timeseries) == 15 and {"tau", "temperature", "a2"} <= set(g.timeseries.columns)
+    raw = __import__("json").loads((out / "analysis/cells/md/summary.json").read_text())
+    value, err = g.summary["phi_mean_elastic_over_pi"]
+    # One run: a value, its error unknown (null in the file).
+    assert value == raw["phi_mean_elastic_over_pi"] and err is None
+    assert g.summary.why("tau_st") == "no_clustering"
+
+
+def message(kind, body):
+    return HEADER.pack(b"GRAN", 1, kind, 0, 1, 0, 0.0, 0) + body
+
+
+def test_malformed_messages_raise_naming_them_before_any_allocation():
+    with pytest.raises(gran_node.WireError, match="shorter than"):
+        gran_node.decode(b"GRAN")
+    with pytest.raises(gran_node.WireError, match="version 9"):
+        gran_node.decode(HEADER.pack(b"GRAN", 9, 2, 0, 1, 0, 0.0, 0))
+    with pytest.raises(gran_node.WireError, match="unknown kind 77"):
+        gran_node.decode(message(77, b""))
+    # A snapshot whose data declares 2^40 bytes: refused from the length, nothing read.
+    fixed = struct.pack("<qdQBddIIII", 0, 0.0, 0, 0, 1.0, 1.0, 4, 0, 0, 1)
+    with pytest.raises(gran_node.WireError, match="snapshot message: data declares 1099511627776"):
+        gran_node.decode(message(2, fixed + struct.pack("<Q", 1 << 40)))
+    # A part beyond the particles of its snapshot.
+    data = np.zeros(4 * 2).tobytes()
+    bad = struct.pack("<qdQBddIIII", 0, 0.0, 0, 0, 1.0, 1.0, 4, 3, 0, 1)
+    with pytest.raises(gran_node.WireError, match="particles 3\\+2 of 4"):
+        gran_node.decode(message(2, bad + struct.pack("<Q", len(data)) + data))
+    # Collision records that are not whole 40-byte records; bytes left over.
+    head = struct.pack("<qddQII", 0, 0.0, 1.0, 0, 0, 1)
+    with pytest.raises(gran_node.WireError, match="not a whole number of 40-byte"):
+        gran_node.decode(message(3, head + struct.pack("<Q", 41) + bytes(41)))
+    with pytest.raises(gran_node.WireError, match="status message: 3 bytes left over"):
+        gran_node.decode(message(4, struct.pack("<Qdd", 1, 2.0, 3.0) + b"xyz"))
