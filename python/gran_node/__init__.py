@@ -12,6 +12,7 @@
 
 from .recording import Copy, Recording, Run, open
 from .results import Group, Results, Summary, results
+from . import dump
 from .wire import WireError, decode
 
 __all__ = ["Copy", "Group", "Recording", "Results", "Run", "Summary", "WireError", "decode",

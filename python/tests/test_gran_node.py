@@ -150,3 +150,36 @@ def test_malformed_messages_raise_naming_them_before_any_allocation():
         gran_node.decode(message(3, head + struct.pack("<Q", 41) + bytes(41)))
     with pytest.raises(gran_node.WireError, match="status message: 3 bytes left over"):
         gran_node.decode(message(4, struct.pack("<Qdd", 1, 2.0, 3.0) + b"xyz"))
+
+
+def every_kind_recording(tmp_path):
+    """A real recording of both engines (MD with reduced snapshots, DSMC) by gran-node run."""
+    md = tmp_path / "mdcells.toml"
+    md.write_text((REPO / "nodes" / "small-elastic.toml").read_text()
+                  .replace('name = "small-elastic"', 'name = "mdcells"')
+                  .replace("tau_max = 20.0", "tau_max = 2.0")
+                  .replace("collision_window = 5.0", "collision_window = 1.0")
+                  + "\n[output]\nfull_snapshot_every = 2.0\n")
+    dsmc = tmp_path / "dsmc.toml"
+    text = (REPO / "nodes" / "small-dsmc-hcs.toml").read_text()
+    dsmc.write_text(text.replace('name = "small-dsmc-hcs"', 'name = "dsmc"')
+                    .replace("runs = 3", "runs = 1").replace("tau_max = 50.0", "tau_max = 2.0"))
+    out = tmp_path / "out"
+    gran("run", md, dsmc, "--out", out, timeout=300)
+    return out / "recording.mcap"
+
+
+def test_the_python_dump_equals_gran_nodes_message_by_message(tmp_path):
+    import json
+
+    for path in [DEMO, every_kind_recording(tmp_path)]:
+        rust = [json.loads(l) for l in gran("info", "--messages", path).stdout.splitlines()]
+        mine = list(gran_node.dump.dump(path))
+        assert len(rust) == len(mine) > 0
+        for a, b in zip(rust, mine):
+            assert a == b, (a, b)
+        kinds = {m["kind"] for m in mine}
+        engines = {m["topic"].split("/")[3] for m in mine}
+        if path != DEMO:
+            assert kinds == {"run_start", "snapshot", "cells", "collisions", "status", "run_end"}, kinds
+            assert engines == {"md", "dsmc"}, engines

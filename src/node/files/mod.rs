@@ -1,5 +1,7 @@
 //! `gran-node info` and `gran-node recover`: looking into recordings.
 
+mod dump;
+
 pub mod export;
 pub mod record;
 pub mod replay;
@@ -16,6 +18,10 @@ use std::process::ExitCode;
 pub struct InfoArgs {
     /// Recording (.mcap).
     input: PathBuf,
+    /// Instead: every wire message as one JSON line (header, body counts, an xxh3-64 of
+    /// each decoded array), for other readers to check themselves against.
+    #[arg(long)]
+    messages: bool,
 }
 
 /// Arguments of `gran-node recover`.
@@ -30,6 +36,13 @@ pub struct RecoverArgs {
 
 /// Prints what a recording holds.
 pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
+    if a.messages {
+        let file = crate::node::open_recording(&a.input)?;
+        let out = std::io::stdout().lock();
+        dump::dump(BufReader::new(file), BufWriter::new(out))
+            .with_context(|| a.input.display().to_string())?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let size = std::fs::metadata(&a.input)
         .with_context(|| format!("cannot open {}", a.input.display()))?
         .len();
