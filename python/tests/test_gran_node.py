@@ -183,3 +183,44 @@ def test_the_python_dump_equals_gran_nodes_message_by_message(tmp_path):
         if path != DEMO:
             assert kinds == {"run_start", "snapshot", "cells", "collisions", "status", "run_end"}, kinds
             assert engines == {"md", "dsmc"}, engines
+
+
+def test_the_live_bus_gives_the_runs_messages_as_the_recording_has_them():
+    import socket
+    import threading
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    endpoint = f"tcp/127.0.0.1:{port}"
+    router = subprocess.Popen([BIN, "router", "--listen", endpoint], stderr=subprocess.PIPE)
+    got, errors = [], []
+    try:
+        time.sleep(1.0)
+        stream = gran_node.subscribe(endpoint, on_error=lambda t, e: errors.append((t, e)))
+
+        def listen():
+            for key, header, body in stream:
+                got.append((key, header, body))
+                if header.kind == "run_end":
+                    return
+
+        t = threading.Thread(target=listen, daemon=True)
+        t.start()
+        time.sleep(1.5)
+        # The demo scene again: same scene and seed as recordings/demo.mcap, so the same data.
+        gran("md", "--connect", endpoint, "--scene", REPO / "nodes" / "demo.toml", timeout=120)
+        t.join(60)
+        assert not t.is_alive(), f"no run end after {len(got)} messages"
+    finally:
+        router.terminate()
+        router.wait(10)
+    assert not errors, errors
+    live = [b for _, h, b in got if h.kind == "snapshot"]
+    recorded = [b for _, b in gran_node.open(DEMO).run("demo").chosen.messages({"snapshot"})]
+    assert len(live) == len(recorded) == 23
+    for a, b in zip(live, recorded):
+        assert a["index"] == b["index"] and np.array_equal(a["pos"], b["pos"])
+        assert np.array_equal(a["vel"], b["vel"])
+    assert got[-1][1].kind == "run_end" and got[0][0] == ("demo", "md", 0)
