@@ -153,7 +153,8 @@ def test_malformed_messages_raise_naming_them_before_any_allocation():
 
 
 def every_kind_recording(tmp_path):
-    """A real recording of both engines (MD with reduced snapshots, DSMC) by gran-node run."""
+    """A real recording of both engines (MD with reduced snapshots, DSMC with snapshots in
+    parts) by gran-node run."""
     md = tmp_path / "mdcells.toml"
     md.write_text((REPO / "nodes" / "small-elastic.toml").read_text()
                   .replace('name = "small-elastic"', 'name = "mdcells"')
@@ -162,8 +163,10 @@ def every_kind_recording(tmp_path):
                   + "\n[output]\nfull_snapshot_every = 2.0\n")
     dsmc = tmp_path / "dsmc.toml"
     text = (REPO / "nodes" / "small-dsmc-hcs.toml").read_text()
+    # 300 000 simulated particles: a full snapshot is 9.6 MB, so it goes in two parts.
     dsmc.write_text(text.replace('name = "small-dsmc-hcs"', 'name = "dsmc"')
-                    .replace("runs = 3", "runs = 1").replace("tau_max = 50.0", "tau_max = 2.0"))
+                    .replace("runs = 3", "runs = 1").replace("tau_max = 50.0", "tau_max = 1.0")
+                    .replace("particles = 100000 ", "particles = 300000 "))
     out = tmp_path / "out"
     gran("run", md, dsmc, "--out", out, timeout=300)
     return out / "recording.mcap"
@@ -183,39 +186,56 @@ def test_the_python_dump_equals_gran_nodes_message_by_message(tmp_path):
         if path != DEMO:
             assert kinds == {"run_start", "snapshot", "cells", "collisions", "status", "run_end"}, kinds
             assert engines == {"md", "dsmc"}, engines
+            assert any(m["kind"] == "snapshot" and m["body"]["parts"] > 1 for m in mine)
+            # The multi-part snapshots join into whole frames.
+            copy = gran_node.open(path).run("dsmc", "dsmc").chosen
+            frames = list(copy.snapshots())
+            assert frames and all(len(f["pos"]) == 300000 for f in frames)
 
 
-def test_the_live_bus_gives_the_runs_messages_as_the_recording_has_them():
+def free_port():
     import socket
-    import threading
-    import time
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    endpoint = f"tcp/127.0.0.1:{port}"
-    router = subprocess.Popen([BIN, "router", "--listen", endpoint], stderr=subprocess.PIPE)
+        return s.getsockname()[1]
+
+
+def live_run(listen, connect, cwd=None, router_args=(), engine_args=(), config=None):
+    """A router listening on `listen`, a subscriber and the demo MD run connecting to
+    `connect`: the messages the subscriber got, and what it could not decode."""
+    import threading
+    import time
+
+    router = subprocess.Popen([BIN, "router", *router_args, "--listen", listen], cwd=cwd,
+                              stderr=subprocess.PIPE)
     got, errors = [], []
     try:
         time.sleep(1.0)
-        stream = gran_node.subscribe(endpoint, on_error=lambda t, e: errors.append((t, e)))
+        stream = gran_node.subscribe(connect, config=config,
+                                     on_error=lambda t, e: errors.append((t, e)))
 
-        def listen():
+        def listen_():
             for key, header, body in stream:
                 got.append((key, header, body))
                 if header.kind == "run_end":
                     return
 
-        t = threading.Thread(target=listen, daemon=True)
+        t = threading.Thread(target=listen_, daemon=True)
         t.start()
         time.sleep(1.5)
-        # The demo scene again: same scene and seed as recordings/demo.mcap, so the same data.
-        gran("md", "--connect", endpoint, "--scene", REPO / "nodes" / "demo.toml", timeout=120)
+        # The demo scene again: same scene and seed as recordings/demo.mcap, same data.
+        gran("md", *engine_args, "--connect", connect, "--scene", REPO / "nodes" / "demo.toml",
+             timeout=120, cwd=cwd)
         t.join(60)
         assert not t.is_alive(), f"no run end after {len(got)} messages"
     finally:
         router.terminate()
         router.wait(10)
+    return got, errors
+
+
+def same_as_the_demo(got, errors):
     assert not errors, errors
     live = [b for _, h, b in got if h.kind == "snapshot"]
     recorded = [b for _, b in gran_node.open(DEMO).run("demo").chosen.messages({"snapshot"})]
@@ -224,3 +244,23 @@ def test_the_live_bus_gives_the_runs_messages_as_the_recording_has_them():
         assert a["index"] == b["index"] and np.array_equal(a["pos"], b["pos"])
         assert np.array_equal(a["vel"], b["vel"])
     assert got[-1][1].kind == "run_end" and got[0][0] == ("demo", "md", 0)
+
+
+def test_the_live_bus_gives_the_runs_messages_as_the_recording_has_them():
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    same_as_the_demo(*live_run(endpoint, endpoint))
+
+
+def test_the_live_bus_over_tls_with_the_analyzer_login(tmp_path):
+    # Certificates and logins by the shipped make-certs.sh; the router of its config on a
+    # loopback port, the engine with its login, this subscriber with the analyzer's.
+    subprocess.run(["sh", str(REPO / "nodes/zenoh/make-certs.sh"), "certs"], cwd=tmp_path,
+                   check=True, capture_output=True)
+    port = free_port()
+    certs = tmp_path / "certs"
+    got, errors = live_run(
+        f"tls/127.0.0.1:{port}", f"tls/localhost:{port}", cwd=tmp_path,
+        router_args=("--config", str(certs / "router-tls.json5")),
+        engine_args=("--config", str(certs / "engine-tls.json5")),
+        config=str(certs / "analyzer-tls.json5"))
+    same_as_the_demo(got, errors)
