@@ -20,6 +20,8 @@ from mcap.reader import make_reader
 from .wire import HEADER, WireError, decode
 
 ENCODING = "x-gran-bincode"
+#: Most snapshots of one copy being joined at once (as the Rust exporter).
+OPEN = 2
 
 
 def _hash(message):
@@ -104,10 +106,12 @@ class Copy:
         """Every whole full snapshot: dicts with index, tau, time, collisions, elastic and
         ``pos``, ``vel`` (N x 2, real velocities); parts joined, checked not to overlap."""
         n = self.start["particles"] if self.start else 0
-        open_ = {}
+        open_ = {}  # at most OPEN snapshots being joined; an older unfinished one is dropped
         for h, s in self.messages({"snapshot"}):
             if s["particles"] != n:
                 raise WireError(f"snapshot {s['index']}: {s['particles']} particles, run start says {n}")
+            if s["index"] not in open_ and len(open_) >= OPEN:
+                del open_[min(open_)]
             p = open_.setdefault(s["index"], {"pos": np.zeros((n, 2)), "vel": np.zeros((n, 2)),
                                               "filled": np.zeros(n, bool)})
             k = len(s["pos"])

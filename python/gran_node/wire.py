@@ -14,6 +14,8 @@ import numpy as np
 
 MAGIC = b"GRAN"
 HEADER = struct.Struct("<4sHHIQQdQ")
+#: Most particles a run start may declare (as the Rust side's bounds).
+MAX_PARTICLES = 50_000_000
 KINDS = {1: "run_start", 2: "snapshot", 3: "collisions", 4: "status", 5: "run_end", 6: "cells"}
 #: A collision record: the two disks, pre-collision velocities over v0, the angle of the
 #: unit vector from j to i, v0, the time from the batch's time0, the restitution used.
@@ -84,6 +86,10 @@ def _run_start(r):
                 box_side=box_side, restitution=alpha, snapshot_every=every,
                 collision_window=window, record_probability=prob)
     body["software"], body["meta_json"] = r.text("software"), r.text("meta_json")
+    if not 1 <= particles <= MAX_PARTICLES:
+        r.fail(f"particles = {particles} (must be 1..={MAX_PARTICLES})")
+    if not (box_side > 0 and box_side < float("inf")):
+        r.fail(f"box_side = {box_side}")
     return body
 
 

@@ -96,13 +96,20 @@ def test_a_killed_copy_first_is_not_the_run_the_clean_one_is(tmp_path):
     assert len(xyz_frames(out)) == 23
 
 
-def test_reduced_snapshots_and_analysis_results_of_a_real_run(tmp_path):
-    scene = tmp_path / "cells.toml"
+def reduced_md_scene(tmp_path, name, tau_max, window):
+    """nodes/small-elastic.toml renamed, shortened to `tau_max`, full dumps every 2 tau
+    (reduced snapshots at every one)."""
+    scene = tmp_path / f"{name}.toml"
     scene.write_text((REPO / "nodes" / "small-elastic.toml").read_text()
-                     .replace('name = "small-elastic"', 'name = "cells"')
-                     .replace("tau_max = 20.0", "tau_max = 4.0")
-                     .replace("collision_window = 5.0", "collision_window = 2.0")
+                     .replace('name = "small-elastic"', f'name = "{name}"')
+                     .replace("tau_max = 20.0", f"tau_max = {tau_max}")
+                     .replace("collision_window = 5.0", f"collision_window = {window}")
                      + "\n[output]\nfull_snapshot_every = 2.0\n")
+    return scene
+
+
+def test_reduced_snapshots_and_analysis_results_of_a_real_run(tmp_path):
+    scene = reduced_md_scene(tmp_path, "cells", 4.0, 2.0)
     out = tmp_path / "out"
     gran("run", scene, "--out", out, timeout=300)
     copy = gran_node.open(out / "recording.mcap").run("cells").chosen
@@ -148,6 +155,12 @@ def test_malformed_messages_raise_naming_them_before_any_allocation():
     head = struct.pack("<qddQII", 0, 0.0, 1.0, 0, 0, 1)
     with pytest.raises(gran_node.WireError, match="not a whole number of 40-byte"):
         gran_node.decode(message(3, head + struct.pack("<Q", 41) + bytes(41)))
+    # A run start declaring more particles than any run may have: refused before any
+    # snapshot of it sizes an array.
+    t = lambda x: struct.pack("<Q", len(x)) + x  # noqa: E731
+    start = t(b"s") + t(b"md") + struct.pack("<IQIddddd", 0, 1, 4_000_000_000, 10.0, 0.9, 1, 5, 1)
+    with pytest.raises(gran_node.WireError, match="particles = 4000000000"):
+        gran_node.decode(message(1, start + t(b"v") + t(b"{}")))
     with pytest.raises(gran_node.WireError, match="status message: 3 bytes left over"):
         gran_node.decode(message(4, struct.pack("<Qdd", 1, 2.0, 3.0) + b"xyz"))
 
@@ -155,12 +168,7 @@ def test_malformed_messages_raise_naming_them_before_any_allocation():
 def every_kind_recording(tmp_path):
     """A real recording of both engines (MD with reduced snapshots, DSMC with snapshots in
     parts) by gran-node run."""
-    md = tmp_path / "mdcells.toml"
-    md.write_text((REPO / "nodes" / "small-elastic.toml").read_text()
-                  .replace('name = "small-elastic"', 'name = "mdcells"')
-                  .replace("tau_max = 20.0", "tau_max = 2.0")
-                  .replace("collision_window = 5.0", "collision_window = 1.0")
-                  + "\n[output]\nfull_snapshot_every = 2.0\n")
+    md = reduced_md_scene(tmp_path, "mdcells", 2.0, 1.0)
     dsmc = tmp_path / "dsmc.toml"
     text = (REPO / "nodes" / "small-dsmc-hcs.toml").read_text()
     # 300 000 simulated particles: a full snapshot is 9.6 MB, so it goes in two parts.

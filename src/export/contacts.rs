@@ -12,11 +12,14 @@ use glam::DVec2;
 pub const TOLERANCE: f64 = 1e-9;
 
 /// The pairs `(i, j)`, i < j, of disks of diameter 1 at `pos` in a periodic box of side
-/// `l` whose centres are closer than 1 + [`TOLERANCE`]; sorted.
+/// `l` whose centres are closer than 1 + [`TOLERANCE`]; sorted. Cells of side at least
+/// 1 + tolerance, at most about one per disk (so a sparse box costs no more memory than
+/// its disks), linked by a head per cell and a next per disk.
 pub fn contacts(pos: &[DVec2], l: f64) -> Vec<(u32, u32)> {
-    // Cells of side at least 1 + tolerance, at least 3 a side (so the 3 x 3 block has no
-    // repeated cell).
-    let side = ((l / (1.0 + TOLERANCE)).floor() as usize).clamp(1, 4096);
+    let by_size = (l / (1.0 + TOLERANCE)).floor() as usize;
+    let side = by_size
+        .min((pos.len() as f64).sqrt().ceil() as usize)
+        .max(1);
     let mut out = Vec::new();
     if side < 3 {
         for i in 0..pos.len() {
@@ -30,18 +33,22 @@ pub fn contacts(pos: &[DVec2], l: f64) -> Vec<(u32, u32)> {
         let c = |x: f64| ((x.rem_euclid(l) / l * side as f64) as usize).min(side - 1);
         (c(p.x), c(p.y))
     };
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
+    let mut head = vec![u32::MAX; side * side];
+    let mut next = vec![u32::MAX; pos.len()];
     for (k, p) in pos.iter().enumerate() {
         let (x, y) = cell(*p);
-        grid[y * side + x].push(k as u32);
+        next[k] = std::mem::replace(&mut head[y * side + x], k as u32);
     }
     for (k, p) in pos.iter().enumerate() {
         let (x, y) = cell(*p);
         for dy in [side - 1, 0, 1] {
             for dx in [side - 1, 0, 1] {
-                let c = ((y + dy) % side) * side + (x + dx) % side;
-                for &j in grid[c].iter().filter(|&&j| j as usize > k) {
-                    push_if_touching(&mut out, pos, l, k, j as usize);
+                let mut j = head[((y + dy) % side) * side + (x + dx) % side];
+                while j != u32::MAX {
+                    if j as usize > k {
+                        push_if_touching(&mut out, pos, l, k, j as usize);
+                    }
+                    j = next[j as usize];
                 }
             }
         }
@@ -78,5 +85,12 @@ mod tests {
         // Tiny boxes take the all-pairs path and agree.
         let small = [DVec2::new(0.5, 0.5), DVec2::new(1.5, 0.5)];
         assert_eq!(contacts(&small, 2.5), vec![(0, 1)]);
+        // A sparse box (the paper's n = 0.0125 is L = 2263 for N = 64000) uses about one
+        // cell per disk, and still finds the pair.
+        let mut sparse: Vec<DVec2> = (0..20)
+            .map(|k| DVec2::new(100.0 * k as f64, 50.0))
+            .collect();
+        sparse.push(DVec2::new(2262.5, 50.0)); // touches disk 0 through the boundary
+        assert_eq!(contacts(&sparse, 2263.0), vec![(0, 20)]);
     }
 }

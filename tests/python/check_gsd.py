@@ -8,8 +8,8 @@ Usage: check_gsd.py RUN.gsd RUN.h5 [PNG]
   log/tau equal to the H5MD tau, log/contact_count pairs in log/contact_pair, each at
   contact;
 - MDAnalysis: frames, atoms, box [L, L, 0, 90, 90, 90] (its 2D box);
-- freud: the RDF of the last frame with the contact pairs left out tends to 1 at large r
-  (within 5 standard errors of a Poisson bin count) and is 0 inside r < 1;
+- freud: the RDF of the last frame is 0 inside r < 1 and its mean over 5 < r < 10 is 1
+  within 4 standard errors (Poisson pair counts);
 - OVITO (if PNG is given): frame count, cell.is2D, radius 0.5, and a headless render of
   frame 0 with the Tachyon renderer whose PNG is not blank.
 Exit 1 with one line on the first mismatch.
@@ -85,11 +85,13 @@ def check_freud(l, pairs, last):
     far = centers > 5.0
     n = len(last)
     width = r_max / bins
-    expect_pairs = 0.5 * n * (n - 1) / l**2 * 2 * np.pi * centers[far] * width
-    se = 1.0 / np.sqrt(expect_pairs)
-    dev = np.abs(g[far] - 1.0) / se
-    assert np.mean(dev) < 5.0, (g[far], se)
-    return float(np.mean(g[far])), len(pairs)
+    # Pairs expected in each far bin of an uncorrelated gas; the mean of g over those bins
+    # has the standard error 1 / sqrt(all of them) (Poisson counts).
+    expect = 0.5 * n * (n - 1) / l**2 * 2 * np.pi * centers[far] * width
+    mean = float(np.sum(g[far] * expect) / np.sum(expect))
+    se = 1.0 / np.sqrt(np.sum(expect))
+    assert abs(mean - 1.0) < 4 * se, (mean, se)
+    return mean, len(pairs)
 
 
 def check_ovito(path, frames, n, l, png):
