@@ -1,30 +1,32 @@
 //! The simulation engines and what they share.
 //!
 //! Owns: the [`Observer`] trait through which an engine reports every collision and
-//! every snapshot, and the record types it reports ([`CollisionRecord`], [`Snapshot`]).
+//! every snapshot, the record types it reports ([`CollisionRecord`], [`Snapshot`]), and
+//! the dimension they are written over ([`Vector`]: `DVec2` disks, `DVec3` spheres).
 //! Must not touch: transport, files, TOML, clocks. Engines are pure computation driven
 //! by their typed params; nodes decide what to do with what they report.
 
 pub mod dsmc;
 pub mod md;
 mod observer;
+pub mod space;
 
 pub use observer::{CollisionRecord, Control, Observer, Snapshot};
-
-use glam::DVec2;
+pub use space::Vector;
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
-/// `n` velocities drawn from a 2D Maxwellian, shifted to zero total momentum and scaled
-/// to kinetic energy exactly 1 per particle (T(0) = 1, m = 1): the start of every run.
-pub fn maxwellian(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, n: usize) -> Vec<DVec2> {
-    let mut vel: Vec<DVec2> = (0..n)
-        .map(|_| DVec2::new(rng.sample(StandardNormal), rng.sample(StandardNormal)))
+/// `n` velocities drawn from a Maxwellian in `V::D` dimensions, shifted to zero total
+/// momentum and scaled to kinetic energy exactly `d/2` per particle (T(0) = 1, m = 1):
+/// the start of every run. (In 2D that is `<v^2>/2 = 1`.)
+pub fn maxwellian<V: Vector>(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, n: usize) -> Vec<V> {
+    let mut vel: Vec<V> = (0..n)
+        .map(|_| V::from_fn(|_| rng.sample(StandardNormal)))
         .collect();
-    let mean = vel.iter().copied().sum::<DVec2>() / n as f64;
+    let mean = vel.iter().copied().sum::<V>() / n as f64;
     vel.iter_mut().for_each(|v| *v -= mean);
     let ke: f64 = vel.iter().map(|v| 0.5 * v.length_squared()).sum();
-    let k = (n as f64 / ke).sqrt();
+    let k = (0.5 * V::D as f64 * n as f64 / ke).sqrt();
     vel.iter_mut().for_each(|v| *v *= k);
     vel
 }

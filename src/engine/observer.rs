@@ -3,8 +3,10 @@
 //! An engine calls [`Observer::on_collision`] once per binary collision (in order) and
 //! [`Observer::on_snapshot`] at every snapshot boundary `tau = k * snapshot_every`,
 //! warm-up included (`tau < 0`, flagged elastic). `()` is the no-op observer used by
-//! benches and tests that only need the engine's own report.
+//! benches and tests that only need the engine's own report. Every type is generic over
+//! the vector of the dimension ([`Vector`]); the default is 2D (`DVec2`).
 
+use super::space::Vector;
 use glam::DVec2;
 
 /// One binary collision, as the engine saw it just before applying the collision rule.
@@ -13,19 +15,19 @@ use glam::DVec2;
 /// of the whole system (global temperature at the moment of the collision), so that
 /// records stay O(1) while the gas cools by many orders of magnitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CollisionRecord {
+pub struct CollisionRecord<V: Vector = DVec2> {
     /// Particle ids of the pair (stable for the whole run).
     pub i: u32,
     /// Second particle of the pair.
     pub j: u32,
     /// Pre-collision velocity of `i` divided by `v0`.
-    pub ci: DVec2,
+    pub ci: V,
     /// Pre-collision velocity of `j` divided by `v0`.
-    pub cj: DVec2,
+    pub cj: V,
     /// Instantaneous thermal speed `v0 = sqrt(2T/m)` in real units (sigma per unit time).
     pub v0: f64,
     /// Unit vector `(r_i - r_j)/|r_i - r_j|` at contact (so `(ci - cj) . sigma_hat < 0`).
-    pub sigma_hat: DVec2,
+    pub sigma_hat: V,
     /// Real time since the start of the run (start of the warm-up), in units of
     /// `sigma sqrt(m / T(0))`.
     pub time: f64,
@@ -36,7 +38,7 @@ pub struct CollisionRecord {
     pub restitution: f64,
 }
 
-impl CollisionRecord {
+impl<V: Vector> CollisionRecord<V> {
     /// Normal relative speed `w = |sigma_hat . g|` in real units.
     pub fn normal_speed(&self) -> f64 {
         ((self.ci - self.cj).dot(self.sigma_hat) * self.v0).abs()
@@ -54,7 +56,7 @@ impl CollisionRecord {
 /// Velocities are stored in the engine's scaled units: real velocity =
 /// `velocity_scale * vel[k]`, real kinetic energy = `energy_scale * (scaled energy)`.
 #[derive(Debug, Clone, Copy)]
-pub struct Snapshot<'a> {
+pub struct Snapshot<'a, V: Vector = DVec2> {
     /// `tau` of the snapshot (exactly `k * snapshot_every` in collision counts).
     pub tau: f64,
     /// Index `k` of the snapshot: `tau = k * snapshot_every` (negative in the warm-up).
@@ -71,25 +73,26 @@ pub struct Snapshot<'a> {
     pub energy_scale: f64,
     /// Box side `L` in sigma.
     pub box_side: f64,
-    /// Positions in `[0, L)^2`, sigma, indexed by particle id.
-    pub pos: &'a [DVec2],
+    /// Positions in `[0, L)^d`, sigma, indexed by particle id.
+    pub pos: &'a [V],
     /// Scaled velocities, indexed by particle id.
-    pub vel: &'a [DVec2],
+    pub vel: &'a [V],
 }
 
-impl Snapshot<'_> {
+impl<V: Vector> Snapshot<'_, V> {
     /// Real kinetic energy per particle `<v^2>/2` (m = 1).
     pub fn kinetic_energy_per_particle(&self) -> f64 {
         let s: f64 = self.vel.iter().map(|v| v.length_squared()).sum();
         0.5 * s * self.energy_scale / self.vel.len() as f64
     }
 
-    /// Real granular temperature `T = m <v^2> / d` with d = 2.
+    /// Real granular temperature `T = m <v^2> / d`.
     pub fn temperature(&self) -> f64 {
-        self.kinetic_energy_per_particle()
+        2.0 * self.kinetic_energy_per_particle() / V::D as f64
     }
 
-    /// Kurtosis coefficient `a2 = <v^4> / (2 <v^2>^2) - 1` (2D, lab frame).
+    /// Kurtosis coefficient `a2 = d <v^4> / ((d + 2) <v^2>^2) - 1` (lab frame; in 2D
+    /// `<v^4> / (2 <v^2>^2) - 1`).
     pub fn a2(&self) -> f64 {
         let (mut s2, mut s4) = (0.0, 0.0);
         for v in self.vel {
@@ -99,7 +102,9 @@ impl Snapshot<'_> {
         }
         let n = self.vel.len() as f64;
         let (m2, m4) = (s2 / n, s4 / n);
-        m4 / (2.0 * m2 * m2) - 1.0
+        // <v^4> = d(d+2)/d^2 <v^2>^2 (1 + a2) in d dimensions.
+        let d = V::D as f64;
+        d * m4 / ((d + 2.0) * m2 * m2) - 1.0
     }
 }
 
@@ -113,11 +118,11 @@ pub enum Control {
 }
 
 /// Receives what an engine reports. Both methods have no-op defaults.
-pub trait Observer {
+pub trait Observer<V: Vector = DVec2> {
     /// Called once per binary collision, in order, before the collision rule is applied.
-    fn on_collision(&mut self, _c: &CollisionRecord) {}
+    fn on_collision(&mut self, _c: &CollisionRecord<V>) {}
     /// Called at every snapshot boundary; the engine's state is borrowed, not copied.
-    fn on_snapshot(&mut self, _s: &Snapshot<'_>) -> Control {
+    fn on_snapshot(&mut self, _s: &Snapshot<'_, V>) -> Control {
         Control::Continue
     }
     /// Whether this observer looks at collisions at all (lets the engine skip building
@@ -127,17 +132,17 @@ pub trait Observer {
     }
 }
 
-impl Observer for () {
+impl<V: Vector> Observer<V> for () {
     fn wants_collisions(&self) -> bool {
         false
     }
 }
 
-impl<O: Observer + ?Sized> Observer for &mut O {
-    fn on_collision(&mut self, c: &CollisionRecord) {
+impl<V: Vector, O: Observer<V> + ?Sized> Observer<V> for &mut O {
+    fn on_collision(&mut self, c: &CollisionRecord<V>) {
         (**self).on_collision(c)
     }
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         (**self).on_snapshot(s)
     }
     fn wants_collisions(&self) -> bool {
