@@ -22,6 +22,7 @@ mod hostile;
 mod layers;
 mod load;
 mod maps;
+mod md3d;
 mod md_physics;
 mod procs;
 mod recordings;

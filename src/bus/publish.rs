@@ -239,7 +239,10 @@ pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
     }
 }
 
-/// A stream for run `k` of `scene` on the bus.
+/// The publisher of one run on the bus.
+pub type Stream = RunStream<BusSink>;
+
+/// Opens the publisher of run `k` of `scene`.
 pub fn stream(
     session: &zenoh::Session,
     scene: &Scene,

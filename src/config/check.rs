@@ -1,21 +1,17 @@
 //! Stage 2: a checker turns the raw structs into a [`Scene`], rejecting the first value
 //! out of range with a [`ConfigError::Invalid`] that names the key and its allowed range.
 
-use std::f64::consts::{PI, SQRT_2};
 use std::fmt;
 use std::path::Path;
 
 use crate::engine::md::MdKnobs;
 
 use super::raw::{Parsed, RawDsmc, RawFile, RawMd, RawOutput, RawScene, RawSuite};
-use super::{
-    CLOSE_PACKING_DENSITY, ConfigError, EngineKind, MAX_PARTICLES, MAX_START_PACKING, MIN_BOX_SIDE,
-    MULTIPLE_TOLERANCE, Scene,
-};
+use super::{ConfigError, Dimension, EngineKind, MAX_PARTICLES, MULTIPLE_TOLERANCE, Scene};
 use crate::engine::dsmc::{DsmcKnobs, Model as DsmcModel};
 
 /// Formats a user's number for a message: plain, or exponent form when tiny or huge.
-struct Num(f64);
+pub(super) struct Num(pub(super) f64);
 
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -26,12 +22,6 @@ impl fmt::Display for Num {
             write!(f, "{v}")
         }
     }
-}
-
-struct Geometry {
-    box_side: f64,
-    box_mfp: f64,
-    particles: usize,
 }
 
 /// Turns raw structs into typed values; every error names `path`.
@@ -56,7 +46,7 @@ impl Checker<'_> {
     }
 
     /// `key = value rule`, for a rule about a value derived from it.
-    fn gives(&self, key: &str, value: impl fmt::Display, rule: &str) -> ConfigError {
+    pub(super) fn gives(&self, key: &str, value: impl fmt::Display, rule: &str) -> ConfigError {
         self.fail(key, format!("{key} = {value} {rule}"))
     }
 
@@ -108,14 +98,16 @@ impl Checker<'_> {
     fn scene(&self, raw: RawScene, md: RawMd, output: RawOutput) -> Checked<Scene> {
         let name = self.name(raw.name)?;
         let engine = self.engine(raw.engine)?;
-        let density = self.density(raw.density)?;
-        let geometry = self.geometry(density, raw.box_mfp, raw.particles)?;
+        let dimension = self.dimension(raw.dimension)?;
+        let density = self.density(dimension, raw.density)?;
+        let geometry = self.geometry(dimension, density, raw.box_mfp, raw.particles)?;
         let (snapshot_every, collision_window) =
             self.sampling(raw.snapshot_every, raw.collision_window, geometry.particles)?;
         Ok(Scene {
             path: self.path.to_path_buf(),
             name,
             engine,
+            dimension,
             density,
             box_side: geometry.box_side,
             box_mfp: geometry.box_mfp,
@@ -129,7 +121,7 @@ impl Checker<'_> {
             runs: self.int("scene.runs", raw.runs, 1, i64::from(u32::MAX))? as u32,
             seed: self.int("scene.seed", raw.seed, 0, i64::MAX)? as u64,
             md: self.knobs(md, geometry.box_side)?,
-            full_every: self.full_every(output.full_snapshot_every, snapshot_every)?,
+            full_every: self.full_every(dimension, output.full_snapshot_every, snapshot_every)?,
             record_probability: self
                 .opt_float(
                     "output.record_probability",
@@ -188,11 +180,19 @@ impl Checker<'_> {
     }
 
     /// `[output] full_snapshot_every` in snapshot intervals (1 when omitted).
-    fn full_every(&self, v: Option<f64>, every: f64) -> Checked<u32> {
+    fn full_every(&self, d: Dimension, v: Option<f64>, every: f64) -> Checked<u32> {
         let key = "output.full_snapshot_every";
         let Some(full) = v else {
             return Ok(1);
         };
+        if d == Dimension::Three && (full - every).abs() > MULTIPLE_TOLERANCE * every {
+            let rule = format!(
+                "must equal scene.snapshot_every = {} in 3D (reduced snapshots on the \
+                 30 x 30 grid are 2D only; a 3D run sends every snapshot in full)",
+                Num(every)
+            );
+            return Err(self.bad(key, Num(full), &rule));
+        }
         let ratio = full / every;
         let whole = ratio.round();
         if !(1.0..=1e6).contains(&whole) || (ratio - whole).abs() > MULTIPLE_TOLERANCE * ratio {
@@ -210,7 +210,13 @@ impl Checker<'_> {
     }
 
     /// A finite number satisfying `ok`; `rule` completes "must be ...".
-    fn number(&self, key: &str, v: f64, ok: fn(f64) -> bool, rule: &str) -> Checked<f64> {
+    pub(super) fn number(
+        &self,
+        key: &str,
+        v: f64,
+        ok: fn(f64) -> bool,
+        rule: &str,
+    ) -> Checked<f64> {
         if !v.is_finite() {
             Err(self.bad(key, Num(v), &format!("must be a finite number {rule}")))
         } else if !ok(v) {
@@ -220,7 +226,13 @@ impl Checker<'_> {
         }
     }
 
-    fn float(&self, key: &str, v: Option<f64>, ok: fn(f64) -> bool, rule: &str) -> Checked<f64> {
+    pub(super) fn float(
+        &self,
+        key: &str,
+        v: Option<f64>,
+        ok: fn(f64) -> bool,
+        rule: &str,
+    ) -> Checked<f64> {
         let v = self.present(key, v, rule)?;
         self.number(key, v, ok, rule)
     }
@@ -235,7 +247,7 @@ impl Checker<'_> {
         v.map(|v| self.number(key, v, ok, rule)).transpose()
     }
 
-    fn int_value(&self, key: &str, v: i64, min: i64, max: i64) -> Checked<i64> {
+    pub(super) fn int_value(&self, key: &str, v: i64, min: i64, max: i64) -> Checked<i64> {
         if v < min {
             Err(self.bad(key, v, &format!("must be >= {min}")))
         } else if v > max {
@@ -279,97 +291,6 @@ impl Checker<'_> {
                 &format!("must be {rule}"),
             )
         })
-    }
-
-    fn density(&self, v: Option<f64>) -> Checked<f64> {
-        let rule = "in (0, 1.1547) sigma^-2 (below close packing 2/sqrt(3))";
-        let n = self.float(
-            "scene.density",
-            v,
-            |n| n > 0.0 && n < CLOSE_PACKING_DENSITY,
-            rule,
-        )?;
-        let packing = PI * n / 4.0;
-        if packing > MAX_START_PACKING {
-            return Err(self.gives(
-                "scene.density",
-                Num(n),
-                &format!(
-                    "gives packing fraction pi n/4 = {packing:.4}, must be <= 0.5 \
-                     (n <= 0.6366): the random start cannot place disks beyond that"
-                ),
-            ));
-        }
-        Ok(n)
-    }
-
-    fn geometry(&self, n: f64, box_mfp: Option<f64>, particles: Option<i64>) -> Checked<Geometry> {
-        match (box_mfp, particles) {
-            (Some(m), None) => self.box_from_mfp(n, m),
-            (None, Some(p)) => self.box_from_particles(n, p),
-            (Some(_), Some(_)) => Err(self.fail(
-                "scene.box_mfp",
-                "scene.box_mfp and scene.particles are both given; give exactly one".into(),
-            )),
-            (None, None) => Err(self.fail(
-                "scene.box_mfp",
-                "neither scene.box_mfp nor scene.particles is given; give exactly one \
-                 (box side in mean free paths, or particle count)"
-                    .into(),
-            )),
-        }
-    }
-
-    fn box_from_mfp(&self, n: f64, box_mfp: f64) -> Checked<Geometry> {
-        let key = "scene.box_mfp";
-        let m = self.number(key, box_mfp, |m| m > 0.0, "> 0")?;
-        let box_side = m * mean_free_path(n);
-        self.min_box_side(key, Num(m), box_side, n)?;
-        let count = (n * box_side * box_side).round();
-        if count > MAX_PARTICLES as f64 {
-            let rule = format!(
-                "gives N = {}, must give N <= {MAX_PARTICLES} (memory)",
-                Num(count)
-            );
-            return Err(self.gives(key, Num(m), &rule));
-        }
-        if count < 2.0 {
-            return Err(self.gives(key, Num(m), &format!("gives N = {count}, must give N >= 2")));
-        }
-        Ok(Geometry {
-            box_side,
-            box_mfp: m,
-            // A whole number in [2, MAX_PARTICLES].
-            particles: count as usize,
-        })
-    }
-
-    fn box_from_particles(&self, n: f64, particles: i64) -> Checked<Geometry> {
-        let key = "scene.particles";
-        if particles > MAX_PARTICLES as i64 {
-            let rule = format!("must be <= {MAX_PARTICLES} (memory)");
-            return Err(self.bad(key, particles, &rule));
-        }
-        // In [2, MAX_PARTICLES] after this check.
-        let count = self.int_value(key, particles, 2, MAX_PARTICLES as i64)? as usize;
-        let box_side = (count as f64 / n).sqrt();
-        self.min_box_side(key, count, box_side, n)?;
-        Ok(Geometry {
-            box_side,
-            box_mfp: box_side / mean_free_path(n),
-            particles: count,
-        })
-    }
-
-    fn min_box_side(&self, key: &str, value: impl fmt::Display, side: f64, n: f64) -> Checked<()> {
-        if side >= MIN_BOX_SIDE {
-            return Ok(());
-        }
-        let rule = format!(
-            "gives box side L = {side:.4} sigma at density {}, must give L >= 4 sigma",
-            Num(n)
-        );
-        Err(self.gives(key, value, &rule))
     }
 
     fn restitution(&self, v: Option<f64>) -> Checked<f64> {
@@ -463,9 +384,4 @@ impl Checker<'_> {
         }
         Ok(Some(size))
     }
-}
-
-/// Dilute hard-disk mean free path lambda_H = 1 / (2 sqrt(2) n sigma), sigma = 1.
-pub(super) fn mean_free_path(density: f64) -> f64 {
-    1.0 / (2.0 * SQRT_2 * density)
 }

@@ -21,6 +21,7 @@
 //! `L = sqrt(N / n)`. Lengths are in units of the disk diameter sigma.
 
 mod check;
+mod geometry;
 mod raw;
 #[cfg(test)]
 mod tests;
@@ -41,12 +42,23 @@ pub const MAX_PARTICLES: usize = 50_000_000;
 /// Smallest box side L, in sigma.
 pub const MIN_BOX_SIDE: f64 = 4.0;
 
-/// Number density of hexagonal close packing of unit disks, `2 / sqrt(3)` (area
-/// fraction `pi / (2 sqrt 3)`); densities must lie below it.
-pub const CLOSE_PACKING_DENSITY: f64 = 1.154_700_538_379_251_5;
+/// The dimension of a scene (`scene.dimension`, default 2): disks or spheres. Its
+/// geometry (close packing, mean free path, packing fraction) is in `geometry.rs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Dimension {
+    /// Hard disks in a periodic square.
+    #[default]
+    Two = 2,
+    /// Hard spheres in a periodic cube.
+    Three = 3,
+}
 
-/// Largest packing fraction `pi n / 4` the random initial placement can reach.
-pub const MAX_START_PACKING: f64 = 0.5;
+impl Dimension {
+    /// 2 or 3.
+    pub fn get(self) -> usize {
+        self as usize
+    }
+}
 
 /// Relative tolerance of "collision_window is a multiple of snapshot_every".
 pub const MULTIPLE_TOLERANCE: f64 = 1e-9;
@@ -110,10 +122,12 @@ pub struct Scene {
     pub name: String,
     /// Engine that runs it (the file's `engine`, unless overridden by [`Scene::with_engine`]).
     pub engine: EngineKind,
-    /// Declared area number density n, in sigma^-2 (N / L^2 may differ from it by the
+    /// Disks (2, the default) or spheres (3).
+    pub dimension: Dimension,
+    /// Declared number density n, in sigma^-d (N / L^d may differ from it by the
     /// rounding of N when the box was given by `box_mfp`).
     pub density: f64,
-    /// Side L of the periodic square box, in sigma.
+    /// Side L of the periodic square (cubic) box, in sigma.
     pub box_side: f64,
     /// Box side in mean free paths, L / lambda_H.
     pub box_mfp: f64,

@@ -24,6 +24,7 @@ pub(super) struct RawFile {
 pub(super) struct RawScene {
     pub(super) name: Option<String>,
     pub(super) engine: Option<String>,
+    pub(super) dimension: Option<i64>,
     pub(super) density: Option<f64>,
     pub(super) box_mfp: Option<f64>,
     pub(super) particles: Option<i64>,

@@ -2,7 +2,7 @@
 
 use std::f64::consts::SQRT_2;
 
-use super::check::mean_free_path;
+use super::geometry::mean_free_path;
 use super::*;
 
 const BASE: &str = r#"

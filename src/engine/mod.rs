@@ -12,9 +12,9 @@ mod observer;
 pub mod space;
 
 pub use observer::{CollisionRecord, Control, Observer, Snapshot};
-pub use space::Vector;
 use rand::RngExt;
 use rand_distr::StandardNormal;
+pub use space::Vector;
 
 /// `n` velocities drawn from a Maxwellian in `V::D` dimensions, shifted to zero total
 /// momentum and scaled to kinetic energy exactly `d/2` per particle (T(0) = 1, m = 1):

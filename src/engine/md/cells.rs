@@ -1,29 +1,32 @@
-//! The neighbour grid: a periodic square lattice of cells, each a singly linked list.
+//! The neighbour grid: a periodic square (cubic) lattice of cells, each a singly linked
+//! list, in `V::D` dimensions.
 //!
 //! Owns: which cell each disk is in, the per-cell membership lists, and the order in
-//! which disks are renumbered ([`Grid::cell_order`]: row by row of cells). Cells are at least one diameter
-//! wide and at least three per side, so every disk that can touch disk i within its
-//! current cell stay is in the 3x3 block around i's cell. A cell holds about one disk,
-//! so removal walks its list from the head instead of keeping back links.
+//! which disks are renumbered ([`Grid::cell_order`]: row by row of cells, the last axis
+//! slowest). Cells are at least one diameter wide and at least three per side, so every
+//! disk that can touch disk i within its current cell stay is in the 3^D block around
+//! i's cell. A cell holds about one disk, so removal walks its list from the head
+//! instead of keeping back links. The code is written once over [`Vector`]; for disks
+//! it does what the 2D grid always did, in the same order.
+
+use crate::engine::Vector;
+use crate::engine::space::Cells;
+use std::marker::PhantomData;
 
 /// Sentinel for "no disk" in the linked lists.
 pub const NONE: u32 = u32::MAX;
 
-/// Direction of a cell crossing.
+/// Direction of a cell crossing: along `axis`, towards + (`up`) or -.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Dir {
-    /// Towards +x.
-    East = 0,
-    /// Towards -x.
-    West = 1,
-    /// Towards +y.
-    North = 2,
-    /// Towards -y.
-    South = 3,
+pub struct Dir {
+    /// The axis, 0..D.
+    pub axis: u8,
+    /// Towards larger coordinates.
+    pub up: bool,
 }
 
-/// A disk's cell (packed `y << 16 | x`) and the next disk of that cell's list.
+/// A disk's cell (coordinates packed [`Grid::BITS`] bits an axis, axis 0 lowest) and
+/// the next disk of that cell's list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Member {
     /// Packed cell coordinates.
@@ -34,21 +37,26 @@ pub struct Member {
 
 /// Periodic cell grid with O(1) insert and move (removal walks one short list).
 #[derive(Debug, Clone)]
-pub struct Grid {
+pub struct Grid<V: Vector> {
     /// Cells per side.
     pub per_side: u32,
     /// Cell side (sigma).
     pub side: f64,
     head: Vec<u32>,
     members: Vec<Member>,
+    _dim: PhantomData<V>,
 }
 
-impl Grid {
+impl<V: Vector> Grid<V> {
+    /// Bits of one packed coordinate: 16 for disks, 10 for spheres.
+    pub const BITS: u32 = 32 / V::D as u32;
+    const MASK: u32 = (1 << Self::BITS) - 1;
+
     /// A grid over a box of side `box_side` with cells of about `target` sigma
-    /// (rounded so that a whole number fits; at least 3 per side).
+    /// (rounded so that a whole number fits; at least 3 and at most 2^BITS per side).
     pub fn new(box_side: f64, target: f64, particles: usize) -> Self {
-        let per_side = ((box_side / target).floor() as u32).max(3);
-        let cells = (per_side as usize) * (per_side as usize);
+        let per_side = ((box_side / target).floor() as u32).clamp(3, Self::MASK + 1);
+        let cells = (0..V::D).fold(1usize, |c, _| c * per_side as usize);
         Self {
             per_side,
             side: box_side / per_side as f64,
@@ -60,36 +68,39 @@ impl Grid {
                 };
                 particles
             ],
+            _dim: PhantomData,
         }
     }
 
-    /// Cell coordinates of a position (clamped into the grid).
-    pub fn locate(&self, x: f64, y: f64) -> (u32, u32) {
+    /// Packed cell coordinates of a position (clamped into the grid).
+    pub fn locate(&self, r: V) -> u32 {
         let m = self.per_side - 1;
-        let cx = ((x / self.side).floor().max(0.0) as u32).min(m);
-        let cy = ((y / self.side).floor().max(0.0) as u32).min(m);
-        (cx, cy)
+        (0..V::D).fold(0, |p, a| {
+            let c = ((r[a] / self.side).floor().max(0.0) as u32).min(m);
+            p | c << (a as u32 * Self::BITS)
+        })
     }
 
-    /// Index of the cell at coordinates `(cx, cy)`, row by row. (Numbering strips of 8
-    /// rows column by column instead cost 7 % at N = 4000 and gained nothing measurable
-    /// at N = 256000.)
+    /// Coordinate `a` of packed cell `p`.
     #[inline]
-    pub fn index(&self, cx: u32, cy: u32) -> u32 {
-        cy * self.per_side + cx
+    pub fn coord(p: u32, a: usize) -> u32 {
+        (p >> (a as u32 * Self::BITS)) & Self::MASK
     }
 
-    /// Coordinates of cell `c` (divisions; the hot paths use [`Grid::xy`]).
+    /// Index of the cell at packed coordinates `p`, row by row (axis 0 fastest). (For
+    /// disks, numbering strips of 8 rows column by column instead cost 7 % at N = 4000
+    /// and gained nothing measurable at N = 256000.)
     #[inline]
-    pub fn coords(&self, c: u32) -> (u32, u32) {
-        (c % self.per_side, c / self.per_side)
+    pub fn index(&self, p: u32) -> u32 {
+        (0..V::D)
+            .rev()
+            .fold(0, |i, a| i * self.per_side + Self::coord(p, a))
     }
 
-    /// Coordinates of the cell disk `i` is in.
+    /// Packed coordinates of the cell disk `i` is in.
     #[inline]
-    pub fn xy(&self, i: u32) -> (u32, u32) {
-        let p = self.members[i as usize].cell;
-        (p & 0xffff, p >> 16)
+    pub fn cell_of(&self, i: u32) -> u32 {
+        self.members[i as usize].cell
     }
 
     /// First disk of cell `c`'s list, or [`NONE`].
@@ -111,47 +122,33 @@ impl Grid {
         (&self.head, &self.members)
     }
 
-    /// Puts disk `i` (currently in no cell) into cell `c`.
-    pub fn insert(&mut self, i: u32, c: u32) {
-        let (x, y) = self.coords(c);
-        self.insert_xy(i, x, y);
-    }
-
-    /// Puts disk `i` (currently in no cell) into the cell at `(x, y)`.
+    /// Puts disk `i` (currently in no cell) into the cell at packed coordinates `p`.
     #[inline]
-    pub fn insert_xy(&mut self, i: u32, x: u32, y: u32) {
-        let c = self.index(x, y);
+    pub fn insert(&mut self, i: u32, p: u32) {
+        let c = self.index(p);
         self.members[i as usize] = Member {
-            cell: (y << 16) | x,
+            cell: p,
             next: self.head[c as usize],
         };
         self.head[c as usize] = i;
     }
 
-    /// Cell coordinate one step along `d` from `(cx, cy)`, wrapped, and whether the
-    /// step crossed the periodic boundary.
-    #[inline]
-    pub fn step(&self, cx: u32, cy: u32, d: Dir) -> (u32, u32, bool) {
-        let m = self.per_side - 1;
-        match d {
-            Dir::East if cx == m => (0, cy, true),
-            Dir::East => (cx + 1, cy, false),
-            Dir::West if cx == 0 => (m, cy, true),
-            Dir::West => (cx - 1, cy, false),
-            Dir::North if cy == m => (cx, 0, true),
-            Dir::North => (cx, cy + 1, false),
-            Dir::South if cy == 0 => (cx, m, true),
-            Dir::South => (cx, cy - 1, false),
-        }
-    }
-
     /// Moves disk `i` one cell along `d`; returns whether it wrapped around the box.
     #[inline]
     pub fn shift(&mut self, i: u32, d: Dir) -> bool {
-        let (cx, cy) = self.xy(i);
-        let (nx, ny, wrapped) = self.step(cx, cy, d);
-        self.unlink(i, self.index(cx, cy));
-        self.insert_xy(i, nx, ny);
+        let p = self.cell_of(i);
+        let a = d.axis as usize;
+        let (c, m) = (Self::coord(p, a), self.per_side - 1);
+        let (n, wrapped) = match (d.up, c) {
+            (true, c) if c == m => (0, true),
+            (true, c) => (c + 1, false),
+            (false, 0) => (m, true),
+            (false, c) => (c - 1, false),
+        };
+        let sh = a as u32 * Self::BITS;
+        let q = (p & !(Self::MASK << sh)) | n << sh;
+        self.unlink(i, self.index(p));
+        self.insert(i, q);
         wrapped
     }
 
@@ -210,54 +207,66 @@ impl Grid {
         }) as u32
     }
 
-    /// The 9 cells of the 3x3 block around the cell of disk `i`.
+    /// Per axis, the index contributions of the coordinates -1, 0, +1 around `p`.
     #[inline]
-    pub fn block_of(&self, i: u32) -> [u32; 9] {
-        let (cx, cy) = self.xy(i);
-        self.block_xy(cx, cy)
-    }
-
-    /// The 9 cells of the 3x3 block around cell `c`.
-    pub fn block(&self, c: u32) -> [u32; 9] {
-        let (cx, cy) = self.coords(c);
-        self.block_xy(cx, cy)
-    }
-
-    #[inline]
-    fn block_xy(&self, cx: u32, cy: u32) -> [u32; 9] {
-        let (xl, xr) = (self.wrap(cx, -1), self.wrap(cx, 1));
-        let rows = [self.wrap(cy, -1), cy, self.wrap(cy, 1)];
-        let mut out = [0; 9];
-        for (k, y) in rows.into_iter().enumerate() {
-            out[3 * k] = self.index(xl, y);
-            out[3 * k + 1] = self.index(cx, y);
-            out[3 * k + 2] = self.index(xr, y);
+    fn parts(&self, p: u32) -> [[u32; 3]; 3] {
+        let mut out = [[0; 3]; 3];
+        let mut stride = 1;
+        for (a, part) in out.iter_mut().enumerate().take(V::D) {
+            let c = Self::coord(p, a);
+            *part = [
+                self.wrap(c, -1) * stride,
+                c * stride,
+                self.wrap(c, 1) * stride,
+            ];
+            stride *= self.per_side;
         }
         out
     }
 
-    /// The 3 cells that enter the 3x3 block of disk `i`, which has just moved along `d`.
+    /// The 3^D cells of the block around the cell of disk `i`.
     #[inline]
-    pub fn new_face(&self, i: u32, d: Dir) -> [u32; 3] {
-        let (cx, cy) = self.xy(i);
-        match d {
-            Dir::East | Dir::West => {
-                let x = self.wrap(cx, if d == Dir::East { 1 } else { -1 });
-                [
-                    self.index(x, self.wrap(cy, -1)),
-                    self.index(x, cy),
-                    self.index(x, self.wrap(cy, 1)),
-                ]
+    pub fn block_of(&self, i: u32) -> <V as Cells>::Block {
+        self.block(self.cell_of(i))
+    }
+
+    /// The 3^D cells of the block around packed cell `p`, axis 0 fastest.
+    #[inline]
+    pub fn block(&self, p: u32) -> <V as Cells>::Block {
+        let parts = self.parts(p);
+        let mut out = <V as Cells>::Block::default();
+        for (k, o) in out.as_mut().iter_mut().enumerate() {
+            let mut r = k;
+            let mut idx = 0;
+            for part in parts.iter().take(V::D) {
+                idx += part[r % 3];
+                r /= 3;
             }
-            Dir::North | Dir::South => {
-                let y = self.wrap(cy, if d == Dir::North { 1 } else { -1 });
-                [
-                    self.index(self.wrap(cx, -1), y),
-                    self.index(cx, y),
-                    self.index(self.wrap(cx, 1), y),
-                ]
-            }
+            *o = idx;
         }
+        out
+    }
+
+    /// The 3^(D-1) cells that enter the block of disk `i`, which has just moved along
+    /// `d`, the remaining axes in block order.
+    #[inline]
+    pub fn new_face(&self, i: u32, d: Dir) -> <V as Cells>::Face {
+        let parts = self.parts(self.cell_of(i));
+        let a = d.axis as usize;
+        let fixed = parts[a][if d.up { 2 } else { 0 }];
+        let mut out = <V as Cells>::Face::default();
+        for (k, o) in out.as_mut().iter_mut().enumerate() {
+            let mut r = k;
+            let mut idx = fixed;
+            for (b, part) in parts.iter().enumerate().take(V::D) {
+                if b != a {
+                    idx += part[r % 3];
+                    r /= 3;
+                }
+            }
+            *o = idx;
+        }
+        out
     }
 
     /// Bytes held per disk and per cell (for the memory report).
@@ -269,38 +278,53 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::{DVec2, DVec3};
+
+    type G2 = Grid<DVec2>;
+    const EAST: Dir = Dir { axis: 0, up: true };
+    const WEST: Dir = Dir { axis: 0, up: false };
+    const NORTH: Dir = Dir { axis: 1, up: true };
+
+    fn xy(x: u32, y: u32) -> u32 {
+        y << 16 | x
+    }
 
     #[test]
     fn lists_follow_inserts_moves_and_removes() {
-        let mut g = Grid::new(10.0, 2.0, 4);
+        let mut g = G2::new(10.0, 2.0, 4);
         assert_eq!(g.per_side, 5);
         for i in 0..4 {
             g.insert(i, 0);
         }
         g.unlink(2, 0);
-        let mut seen = vec![];
-        let mut k = g.first(0);
-        while k != NONE {
-            seen.push(k);
-            k = g.next(k);
-        }
-        assert_eq!(seen, vec![3, 1, 0]);
-        assert!(g.shift(3, Dir::West));
-        assert_eq!(g.xy(3), (4, 0));
-        assert!(!g.shift(3, Dir::North));
-        assert_eq!(g.xy(3), (4, 1));
+        assert_eq!(list(&g, 0), vec![3, 1, 0]);
+        assert!(g.shift(3, WEST));
+        assert_eq!(g.cell_of(3), xy(4, 0));
+        assert!(!g.shift(3, NORTH));
+        assert_eq!(g.cell_of(3), xy(4, 1));
     }
 
     #[test]
     fn numbering_is_a_bijection() {
         for side in [3.0, 7.0, 8.0, 19.0, 40.0] {
-            let g = Grid::new(side, 1.0, 1);
+            let g = G2::new(side, 1.0, 1);
             let n = g.per_side;
             let mut seen = vec![false; (n * n) as usize];
             for y in 0..n {
                 for x in 0..n {
-                    let c = g.index(x, y);
-                    assert_eq!(g.coords(c), (x, y), "side {side}");
+                    let c = g.index(xy(x, y));
+                    assert_eq!(c, y * n + x, "side {side}");
+                    assert!(!std::mem::replace(&mut seen[c as usize], true));
+                }
+            }
+        }
+        let g = Grid::<DVec3>::new(7.0, 1.0, 1);
+        let mut seen = vec![false; 343];
+        for z in 0..7 {
+            for y in 0..7 {
+                for x in 0..7 {
+                    let c = g.index(z << 20 | y << 10 | x);
+                    assert_eq!(c, (z * 7 + y) * 7 + x);
                     assert!(!std::mem::replace(&mut seen[c as usize], true));
                 }
             }
@@ -309,9 +333,12 @@ mod tests {
 
     #[test]
     fn renumbering_keeps_each_cell_list_in_order() {
-        let mut g = Grid::new(10.0, 2.0, 6);
-        for (i, c) in [(0, 7), (1, 3), (2, 7), (3, 0), (4, 3), (5, 7)] {
-            g.insert(i, c);
+        let mut g = G2::new(10.0, 2.0, 6);
+        for (i, (x, y)) in [(2, 1), (3, 0), (2, 1), (0, 0), (3, 0), (2, 1)]
+            .into_iter()
+            .enumerate()
+        {
+            g.insert(i as u32, xy(x, y));
         }
         let order = g.cell_order();
         let mut inv = vec![0; 6];
@@ -328,7 +355,7 @@ mod tests {
         assert_eq!(g.cell_order(), (0..6).collect::<Vec<u32>>());
     }
 
-    fn list(g: &Grid, c: u32) -> Vec<u32> {
+    fn list<V: Vector>(g: &Grid<V>, c: u32) -> Vec<u32> {
         let mut out = vec![];
         let mut k = g.first(c);
         while k != NONE {
@@ -339,19 +366,45 @@ mod tests {
     }
 
     #[test]
-    fn new_face_cells_are_the_ones_entering_the_block() {
-        let g = Grid::new(20.0, 2.0, 1);
+    fn the_2d_block_is_rows_of_three_from_below() {
+        let g = G2::new(20.0, 2.0, 1);
         assert_eq!(g.wrap(0, -1), 9);
-        let mut g = g;
-        g.insert(0, g.index(4, 5));
-        let old: Vec<u32> = g.block_of(0).to_vec();
-        g.shift(0, Dir::East);
-        let new = g.block_of(0);
-        let entering: Vec<u32> = new.iter().copied().filter(|x| !old.contains(x)).collect();
-        let mut face = g.new_face(0, Dir::East).to_vec();
-        face.sort();
-        let mut e = entering.clone();
-        e.sort();
-        assert_eq!(face, e);
+        let b = g.block(xy(0, 5));
+        let want = [49, 40, 41, 59, 50, 51, 69, 60, 61];
+        assert_eq!(b, want);
+    }
+
+    #[test]
+    fn new_face_cells_are_the_ones_entering_the_block() {
+        fn check<V: Vector>(g: &mut Grid<V>, start: u32, d: Dir) {
+            g.insert(0, start);
+            let old: Vec<u32> = g.block_of(0).as_ref().to_vec();
+            g.shift(0, d);
+            let new = g.block_of(0);
+            let mut entering: Vec<u32> = new
+                .as_ref()
+                .iter()
+                .copied()
+                .filter(|x| !old.contains(x))
+                .collect();
+            let mut face = g.new_face(0, d).as_ref().to_vec();
+            face.sort();
+            entering.sort();
+            assert_eq!(face, entering, "{d:?}");
+            g.unlink(0, g.index(g.cell_of(0)));
+        }
+        let mut g = G2::new(20.0, 2.0, 1);
+        for d in [EAST, WEST, NORTH, Dir { axis: 1, up: false }] {
+            check(&mut g, xy(4, 5), d);
+            check(&mut g, xy(9, 0), d);
+        }
+        let mut g = Grid::<DVec3>::new(10.0, 2.0, 1);
+        for axis in 0..3 {
+            for up in [true, false] {
+                check(&mut g, 1 << 20 | 4 << 10 | 2, Dir { axis, up });
+                check(&mut g, 4 << 20 | 0 << 10 | 4, Dir { axis, up });
+            }
+        }
+        assert_eq!(g.block(0).len(), 27);
     }
 }

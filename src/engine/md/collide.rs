@@ -6,22 +6,24 @@
 //! exactly (the same impulse with opposite signs) and removes `(1 - alpha^2) (g . s)^2 / 4`
 //! of kinetic energy (m = 1).
 
+use crate::engine::Vector;
+#[cfg(test)]
 use glam::DVec2;
 
 /// Post-collision velocities and the kinetic energy removed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome {
+pub struct Outcome<V: Vector> {
     /// New velocity of disk i.
-    pub vi: DVec2,
+    pub vi: V,
     /// New velocity of disk j.
-    pub vj: DVec2,
+    pub vj: V,
     /// Kinetic energy removed, `(1 - alpha^2) w^2 / 4`.
     pub loss: f64,
 }
 
 /// Applies the collision rule with restitution `alpha` and unit normal `s` (j to i).
 #[inline]
-pub fn collide(vi: DVec2, vj: DVec2, s: DVec2, alpha: f64) -> Outcome {
+pub fn collide<V: Vector>(vi: V, vj: V, s: V, alpha: f64) -> Outcome<V> {
     let gn = (vi - vj).dot(s);
     let impulse = s * (0.5 * (1.0 + alpha) * gn);
     Outcome {

@@ -7,8 +7,8 @@
 //! to 0, and every event re-predicted into a fresh calendar.
 
 use super::predict::wrap_into;
-use super::{Md, MdParams};
-use crate::engine::{Control, Observer, Snapshot};
+use super::{MdCore, MdParams};
+use crate::engine::{Control, Observer, Snapshot, Vector};
 
 /// Which snapshot comes next and at what collision count.
 #[derive(Debug, Clone, Copy)]
@@ -66,13 +66,13 @@ impl SnapshotPlan {
     }
 }
 
-impl Md {
+impl<V: Vector> MdCore<V> {
     /// Builds the snapshot due now and hands it to the observer.
-    pub(super) fn snapshot(&mut self, obs: &mut impl Observer) -> Control {
+    pub(super) fn snapshot(&mut self, obs: &mut impl Observer<V>) -> Control {
         let l = self.p.box_side;
         for (h, &id) in self.disks.hot.iter().zip(&self.disks.id) {
             let r = h.k.at(self.now);
-            self.pos_out[id as usize] = glam::DVec2::new(wrap_into(r.x, l), wrap_into(r.y, l));
+            self.pos_out[id as usize] = V::from_fn(|a| wrap_into(r[a], l));
             self.vel_out[id as usize] = h.k.v;
         }
         // In stable-id order, as `Disks::kinetic_energy` sums.
@@ -106,7 +106,7 @@ impl Md {
             self.mft = 1.0 / (rate_real / self.scale);
         }
         self.plan.prev = (self.collisions, t);
-        let t_scaled = self.ke / n;
+        let t_scaled = self.temperature_scaled();
         if t_scaled < self.p.knobs.rescale_below || self.now > 1e4 * self.mft {
             self.rebuild(1.0 / t_scaled.sqrt());
         }
@@ -169,8 +169,10 @@ impl Md {
     /// a horizon of a few per-disk event intervals.
     fn calendar_shape(&self) -> (usize, f64) {
         let n = self.disks.len() as f64;
-        let t_s = self.ke / n;
-        let crossings = 2.0 * (2.0 * t_s / std::f64::consts::PI).sqrt() / self.grid.side;
+        let t_s = self.temperature_scaled();
+        // Mean |v_a| = sqrt(2T/pi) along each of the D axes.
+        let d = V::D as f64;
+        let crossings = d * (2.0 * t_s / std::f64::consts::PI).sqrt() / self.grid.side;
         let per_disk = crossings + 1.5 / self.mft;
         let width = 1.0 / (n * per_disk);
         (4 * self.disks.len(), width)
@@ -181,7 +183,7 @@ impl Md {
         let tol = self.p.knobs.overlap_tolerance;
         for i in 0..self.disks.len() {
             let ri = self.disks.kin(i).at(self.now);
-            for c in self.grid.block_of(i as u32) {
+            for &c in self.grid.block_of(i as u32).as_ref() {
                 let mut k = self.grid.first(c);
                 while k != super::cells::NONE {
                     if (k as usize) > i {

@@ -4,15 +4,14 @@
 //! disk's next event is found (scan of neighbour cells for the earliest contact, and
 //! the exit from its own cell).
 
-use super::Md;
+use super::MdCore;
 use super::cells::{Dir, NONE};
 use super::collide::collide;
 use super::predict::{contact_time, exit_time, min_image};
 use super::report::Collapse;
-use crate::engine::{CollisionRecord, Observer};
-use glam::DVec2;
+use crate::engine::{CollisionRecord, Observer, Vector};
 
-impl Md {
+impl<V: Vector> MdCore<V> {
     /// Disk `i` leaves its cell.
     pub(super) fn cross(&mut self, i: usize) {
         self.counts.crossings += 1;
@@ -23,21 +22,20 @@ impl Md {
         let d = self.exit(i).1;
         if self.grid.shift(i as u32, d) {
             let l = self.p.box_side;
-            let r = &mut self.disks.hot[i].k.r;
-            match d {
-                Dir::East => r.x -= l,
-                Dir::West => r.x += l,
-                Dir::North => r.y -= l,
-                Dir::South => r.y += l,
+            let x = &mut self.disks.hot[i].k.r[d.axis as usize];
+            if d.up {
+                *x -= l;
+            } else {
+                *x += l;
             }
         }
         if self.disks.candidate_valid(i) {
             let face = self.grid.new_face(i as u32, d);
-            self.scan(i, &face);
+            self.scan(i, face.as_ref());
         } else {
             self.forget(i);
             let block = self.grid.block_of(i as u32);
-            self.scan(i, &block);
+            self.scan(i, block.as_ref());
         }
         self.schedule(i);
     }
@@ -47,7 +45,7 @@ impl Md {
     pub(super) fn collide_event(
         &mut self,
         i: usize,
-        obs: &mut impl Observer,
+        obs: &mut impl Observer<V>,
         want: bool,
     ) -> Option<usize> {
         if !self.disks.candidate_valid(i) {
@@ -81,9 +79,9 @@ impl Md {
         Some(j)
     }
 
-    fn record(&self, i: usize, j: usize, s: DVec2, alpha: f64, number: u64) -> CollisionRecord {
+    fn record(&self, i: usize, j: usize, s: V, alpha: f64, number: u64) -> CollisionRecord<V> {
         let n = self.disks.len() as f64;
-        let v0s = (2.0 * self.ke / n).sqrt();
+        let v0s = (2.0 * self.temperature_scaled()).sqrt();
         CollisionRecord {
             i: self.disks.id[i],
             j: self.disks.id[j],
@@ -144,7 +142,7 @@ impl Md {
         self.disks.advance(i, self.now);
         self.forget(i);
         let block = self.grid.block_of(i as u32);
-        self.scan(i, &block);
+        self.scan(i, block.as_ref());
         self.schedule(i);
     }
 
@@ -169,7 +167,7 @@ impl Md {
             while k != NONE {
                 let kk = &hot[k as usize].k;
                 let d = kk.r + kk.v * (now - kk.t) - ki.r;
-                let dr = DVec2::new(min_image(d.x, l, half), min_image(d.y, l, half));
+                let dr = V::from_fn(|a| min_image(d[a], l, half));
                 let t = now + contact_time(dr, kk.v - ki.v);
                 if t < best && k as usize != i {
                     (best, partner) = (t, k);
@@ -188,15 +186,21 @@ impl Md {
     #[inline]
     fn exit(&self, i: usize) -> (f64, Dir) {
         let k = self.disks.kin(i);
-        let (cx, cy) = self.grid.xy(i as u32);
+        let p = self.grid.cell_of(i as u32);
         let l = self.grid.side;
-        let (tx, east) = exit_time(k.r.x, k.v.x, cx as f64 * l, (cx + 1) as f64 * l);
-        let (ty, north) = exit_time(k.r.y, k.v.y, cy as f64 * l, (cy + 1) as f64 * l);
-        if tx <= ty {
-            (tx, if east { Dir::East } else { Dir::West })
-        } else {
-            (ty, if north { Dir::North } else { Dir::South })
+        let axis = |a: usize| {
+            let c = super::cells::Grid::<V>::coord(p, a);
+            exit_time(k.r[a], k.v[a], c as f64 * l, (c + 1) as f64 * l)
+        };
+        let (mut t, up) = axis(0);
+        let mut d = Dir { axis: 0, up };
+        for a in 1..V::D {
+            let (ta, up) = axis(a);
+            if ta < t {
+                (t, d) = (ta, Dir { axis: a as u8, up });
+            }
         }
+        (t, d)
     }
 
     /// Finds disk `i`'s cell exit and puts its next event into the calendar.
@@ -209,8 +213,8 @@ impl Md {
 
     /// Minimum image of a displacement.
     #[inline]
-    pub(super) fn image(&self, d: DVec2) -> DVec2 {
+    pub(super) fn image(&self, d: V) -> V {
         let (l, h) = (self.p.box_side, self.half);
-        DVec2::new(min_image(d.x, l, h), min_image(d.y, l, h))
+        V::from_fn(|a| min_image(d[a], l, h))
     }
 }

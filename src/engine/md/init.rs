@@ -3,9 +3,11 @@
 //! Owns: how run `seed` turns into positions and velocities. Positions come by random
 //! sequential addition (uniform trial positions, rejected on overlap, checked through a
 //! scratch cell grid); velocities are Gaussian, with the centre-of-mass velocity removed
-//! and scaled so that `<v^2>/2 = 1` exactly (T(0) = 1 in 2D).
+//! and scaled so that T(0) = 1 exactly (`<v^2>/2 = d/2`). Written once over [`Vector`].
 
 use super::cells::{Grid, NONE};
+use crate::engine::Vector;
+#[cfg(test)]
 use glam::DVec2;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -28,19 +30,18 @@ pub enum InitError {
     },
 }
 
-/// Positions in `[0, L)^2` and velocities of a fresh run.
-pub fn random_start(
-    n: usize,
-    box_side: f64,
-    seed: u64,
-) -> Result<(Vec<DVec2>, Vec<DVec2>), InitError> {
+/// Positions in `[0, L)^d` and velocities of a fresh run.
+pub type Start<V> = (Vec<V>, Vec<V>);
+
+/// Positions in `[0, L)^d` and velocities of a fresh run.
+pub fn random_start<V: Vector>(n: usize, box_side: f64, seed: u64) -> Result<Start<V>, InitError> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let pos = place(&mut rng, n, box_side)?;
     Ok((pos, velocities(&mut rng, n)))
 }
 
-fn place(rng: &mut Xoshiro256PlusPlus, n: usize, l: f64) -> Result<Vec<DVec2>, InitError> {
-    let mut grid = Grid::new(l, 1.0, n);
+fn place<V: Vector>(rng: &mut Xoshiro256PlusPlus, n: usize, l: f64) -> Result<Vec<V>, InitError> {
+    let mut grid = Grid::<V>::new(l, 1.0, n);
     let mut pos = Vec::with_capacity(n);
     let budget = 2000 * n as u64 + 10_000;
     let mut tries = 0u64;
@@ -53,11 +54,9 @@ fn place(rng: &mut Xoshiro256PlusPlus, n: usize, l: f64) -> Result<Vec<DVec2>, I
                 box_side: l,
             });
         }
-        let p = DVec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l);
+        let p = V::from_fn(|_| rng.random::<f64>() * l);
         if free(&grid, &pos, p, l) {
-            let (cx, cy) = grid.locate(p.x, p.y);
-            let c = grid.index(cx, cy);
-            grid.insert(pos.len() as u32, c);
+            grid.insert(pos.len() as u32, grid.locate(p));
             pos.push(p);
         }
     }
@@ -65,16 +64,14 @@ fn place(rng: &mut Xoshiro256PlusPlus, n: usize, l: f64) -> Result<Vec<DVec2>, I
 }
 
 /// True if a disk at `p` overlaps none already placed (with a 1e-9 sigma margin).
-fn free(grid: &Grid, pos: &[DVec2], p: DVec2, l: f64) -> bool {
-    let (cx, cy) = grid.locate(p.x, p.y);
+fn free<V: Vector>(grid: &Grid<V>, pos: &[V], p: V, l: f64) -> bool {
     let half = 0.5 * l;
-    for c in grid.block(grid.index(cx, cy)) {
+    for &c in grid.block(grid.locate(p)).as_ref() {
         let mut k = grid.first(c);
         while k != NONE {
             let q = pos[k as usize];
-            let dx = super::predict::min_image(q.x - p.x, l, half);
-            let dy = super::predict::min_image(q.y - p.y, l, half);
-            if dx * dx + dy * dy < (1.0 + 1e-9) * (1.0 + 1e-9) {
+            let d = V::from_fn(|a| super::predict::min_image(q[a] - p[a], l, half));
+            if d.length_squared() < (1.0 + 1e-9) * (1.0 + 1e-9) {
                 return false;
             }
             k = grid.next(k);
@@ -83,7 +80,7 @@ fn free(grid: &Grid, pos: &[DVec2], p: DVec2, l: f64) -> bool {
     true
 }
 
-fn velocities(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<DVec2> {
+fn velocities<V: Vector>(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<V> {
     crate::engine::maxwellian(rng, n)
 }
 
@@ -93,7 +90,7 @@ mod tests {
 
     #[test]
     fn start_has_no_overlap_zero_momentum_and_unit_temperature() {
-        let (pos, vel) = random_start(500, 40.0, 3).expect("dilute start");
+        let (pos, vel) = random_start::<DVec2>(500, 40.0, 3).expect("dilute start");
         for a in 0..pos.len() {
             for b in 0..a {
                 let d = pos[a] - pos[b];
@@ -111,7 +108,7 @@ mod tests {
     #[test]
     fn too_dense_a_start_is_an_error_not_a_hang() {
         assert!(matches!(
-            random_start(200, 10.0, 1),
+            random_start::<DVec2>(200, 10.0, 1),
             Err(InitError::Crowded { .. })
         ));
     }

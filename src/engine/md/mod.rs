@@ -1,4 +1,6 @@
-//! The event-driven MD engine for smooth inelastic hard disks in a periodic square box.
+//! The event-driven MD engine for smooth inelastic hard disks in a periodic square box,
+//! and hard spheres in a periodic cube: one core written over [`Vector`] ([`Md`] for
+//! disks, [`Md3`] for spheres; "disk" below means either).
 //!
 //! Owns: the exact dynamics. One run is [`Md::new`] (random start) then [`Md::run`],
 //! which processes events in time order until `tau_max`, a collapse, or a stop request:
@@ -6,12 +8,12 @@
 //! 1. pop the earliest event from the [`calendar`] (one pending event per disk: the
 //!    earlier of its predicted collision and its cell exit);
 //! 2. a cell exit moves the disk to the next cell of the [`cells`] grid and predicts
-//!    against the three cells that enter its neighbourhood (all nine if its stored
+//!    against the 3^(d-1) cells that enter its neighbourhood (all 3^d if its stored
 //!    collision candidate went stale);
 //! 3. a collision whose partner changed course since the prediction is dropped and the
 //!    disk re-predicted (lazy invalidation by collision counters); otherwise the pair is
 //!    moved to the contact time, reported to the observer, collided
-//!    ([`collide`], Eq. (1)), and both re-predicted against their 3x3 blocks;
+//!    ([`collide`], Eq. (1)), and both re-predicted against their 3^d blocks;
 //! 4. at each snapshot boundary (`tau = k * snapshot_every`, counted in collisions) the
 //!    observer gets a snapshot; the engine then checks overlaps and, when the gas has
 //!    cooled enough, rescales all velocities exactly (hard-disk dynamics is scale
@@ -39,17 +41,22 @@ pub use init::InitError;
 pub use params::{MdKnobs, MdParams};
 pub use report::{Collapse, EventCounts, Outcome, RunReport};
 
-use super::{Control, Observer};
+use super::{Control, Observer, Vector};
 use calendar::Calendar;
 use cells::Grid;
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use state::Disks;
 
-/// One MD run.
-pub struct Md {
+/// An MD run of hard disks.
+pub type Md = MdCore<DVec2>;
+/// An MD run of hard spheres.
+pub type Md3 = MdCore<DVec3>;
+
+/// One MD run in `V::D` dimensions.
+pub struct MdCore<V: Vector> {
     p: MdParams,
-    disks: Disks,
-    grid: Grid,
+    disks: Disks<V>,
+    grid: Grid<V>,
     cal: Calendar,
     half: f64,
     /// Epoch time of the event being processed.
@@ -71,34 +78,32 @@ pub struct Md {
     max_overlap: f64,
     overlaps: u64,
     plan: epoch::SnapshotPlan,
-    pos_out: Vec<DVec2>,
-    vel_out: Vec<DVec2>,
+    pos_out: Vec<V>,
+    vel_out: Vec<V>,
 }
 
-impl Md {
+impl<V: Vector> MdCore<V> {
     /// A run at its random start (positions by random sequential addition, Gaussian
-    /// velocities with `<v^2>/2 = 1`), every disk's first event predicted.
+    /// velocities with T(0) = 1), every disk's first event predicted.
     pub fn new(p: MdParams) -> Result<Self, InitError> {
-        let (pos, vel) = init::random_start(p.particles, p.box_side, p.seed)?;
+        let (pos, vel) = init::random_start::<V>(p.particles, p.box_side, p.seed)?;
         Ok(Self::from_state(p, &pos, &vel))
     }
 
     /// A run from given positions (in the box, no overlaps) and velocities.
-    pub fn from_state(p: MdParams, pos: &[DVec2], vel: &[DVec2]) -> Self {
+    pub fn from_state(p: MdParams, pos: &[V], vel: &[V]) -> Self {
         let n = pos.len();
         let cell = p
             .knobs
             .cell_size
-            .unwrap_or_else(|| auto_cell_size(p.density()));
+            .unwrap_or_else(|| auto_cell_size(V::D, p.density_in(V::D)));
         let mut grid = Grid::new(p.box_side, cell, n);
-        for (i, r) in pos.iter().enumerate() {
-            let (cx, cy) = grid.locate(r.x, r.y);
-            let c = grid.index(cx, cy);
-            grid.insert(i as u32, c);
+        for (i, &r) in pos.iter().enumerate() {
+            grid.insert(i as u32, grid.locate(r));
         }
         let disks = Disks::new(pos, vel);
         let ke = disks.kinetic_energy();
-        let t_s = ke / n as f64;
+        let t_s = 2.0 * ke / (V::D as f64 * n as f64);
         let mut md = Self {
             p,
             disks,
@@ -109,7 +114,10 @@ impl Md {
             scale: 1.0,
             epoch_start: 0.0,
             ke,
-            mft: 1.0 / (2.0 * p.density() * (std::f64::consts::PI * t_s).sqrt()),
+            mft: 1.0
+                / (low_density_rate(V::D)
+                    * p.density_in(V::D)
+                    * (std::f64::consts::PI * t_s).sqrt()),
             collisions: 0,
             renumbered_at: 0,
             warmup_collisions: (p.warmup_tau * n as f64).round() as u64,
@@ -118,8 +126,8 @@ impl Md {
             max_overlap: 0.0,
             overlaps: 0,
             plan: epoch::SnapshotPlan::new(&p, n),
-            pos_out: vec![DVec2::ZERO; n],
-            vel_out: vec![DVec2::ZERO; n],
+            pos_out: vec![V::ZERO; n],
+            vel_out: vec![V::ZERO; n],
         };
         md.renumber();
         md.rebuild(1.0);
@@ -127,7 +135,7 @@ impl Md {
     }
 
     /// Runs to the end (or a collapse, or a stop request), reporting to `obs`.
-    pub fn run(&mut self, obs: &mut impl Observer) -> RunReport {
+    pub fn run(&mut self, obs: &mut impl Observer<V>) -> RunReport {
         let want = obs.wants_collisions();
         if let Some(out) = self.snapshots_due(obs) {
             return self.report(out);
@@ -157,7 +165,7 @@ impl Md {
     }
 
     /// Emits every snapshot due at the current collision count; `Some` ends the run.
-    fn snapshots_due(&mut self, obs: &mut impl Observer) -> Option<Outcome> {
+    fn snapshots_due(&mut self, obs: &mut impl Observer<V>) -> Option<Outcome> {
         while self.collisions >= self.plan.next_collisions {
             let control = self.snapshot(obs);
             if self.plan.advance() {
@@ -187,7 +195,7 @@ impl Md {
     }
 
     /// Real total momentum.
-    pub fn momentum(&self) -> DVec2 {
+    pub fn momentum(&self) -> V {
         self.disks.momentum() * self.scale
     }
 
@@ -203,6 +211,7 @@ impl Md {
 
     fn report(&self, outcome: Outcome) -> RunReport {
         let n = self.disks.len() as f64;
+        let d = V::D as f64;
         let mut events = self.counts;
         events.collisions = self.collisions;
         RunReport {
@@ -210,7 +219,7 @@ impl Md {
             events,
             tau: self.tau(),
             time: self.time(),
-            temperature: self.kinetic_energy() / n,
+            temperature: 2.0 * self.kinetic_energy() / (d * n),
             inelastic_collisions: self.collisions.saturating_sub(self.warmup_collisions),
             tc_elastic: self.tc_elastic,
             max_overlap: self.max_overlap,
@@ -226,12 +235,33 @@ impl Md {
 
     fn bytes(&self) -> usize {
         let n = self.disks.len();
-        n * Disks::BYTES_PER_DISK + self.grid.bytes() + self.cal.bytes() + 32 * n
+        let out = 2 * n * size_of::<V>();
+        n * Disks::<V>::BYTES_PER_DISK + self.grid.bytes() + self.cal.bytes() + out
+    }
+
+    /// Scaled temperature `2 K / (d N)` (m = 1).
+    #[inline]
+    fn temperature_scaled(&self) -> f64 {
+        2.0 * self.ke / (V::D as f64 * self.disks.len() as f64)
     }
 }
 
-/// Default cell side: about 0.3 disks per cell on average (2.45 sigma at n = 0.05,
-/// 4.9 sigma at n = 0.0125), never below one diameter.
-pub fn auto_cell_size(density: f64) -> f64 {
-    (0.3 / density).sqrt().max(1.0)
+/// Collision frequency per particle of the dilute gas over `n sqrt(pi T)` (sigma = m
+/// = 1): 2 for disks, 4 for spheres.
+pub fn low_density_rate(d: usize) -> f64 {
+    if d == 2 { 2.0 } else { 4.0 }
 }
+
+/// Default cell side in `d` dimensions at number density `density`: for disks about
+/// 0.3 disks per cell on average (2.45 sigma at n = 0.05, 4.9 sigma at n = 0.0125);
+/// for spheres about SPHERES_PER_CELL a cell; never below one diameter.
+pub fn auto_cell_size(d: usize, density: f64) -> f64 {
+    if d == 2 {
+        (0.3 / density).sqrt().max(1.0)
+    } else {
+        (SPHERES_PER_CELL / density).cbrt().max(1.0)
+    }
+}
+
+/// Mean spheres per cell of the default 3D grid.
+pub const SPHERES_PER_CELL: f64 = 0.5;

@@ -64,8 +64,14 @@ pub struct MdParams {
 }
 
 impl MdParams {
-    /// Number density n = N / L^2.
+    /// Number density n = N / L^2 (disks).
     pub fn density(&self) -> f64 {
-        self.particles as f64 / (self.box_side * self.box_side)
+        self.density_in(2)
+    }
+
+    /// Number density n = N / L^d in `d` dimensions.
+    pub fn density_in(&self, d: usize) -> f64 {
+        let volume = (0..d).fold(1.0, |v, _| v * self.box_side);
+        self.particles as f64 / volume
     }
 }

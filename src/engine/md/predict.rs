@@ -5,14 +5,16 @@
 //! pair, overlapping or not, has no event; the root is taken in the cancellation-free
 //! form `t = c / (-b + sqrt(b^2 - a c))`.
 
+use crate::engine::Vector;
+#[cfg(test)]
 use glam::DVec2;
 
-/// Time until two unit-diameter disks touch, or `f64::INFINITY` if they never do on
+/// Time until two unit-diameter disks (spheres) touch, or `f64::INFINITY` if they never do on
 /// their current straight paths.
 ///
 /// `dr = r_j - r_i` (minimum image) and `dv = v_j - v_i`, both at the same instant.
 #[inline]
-pub fn contact_time(dr: DVec2, dv: DVec2) -> f64 {
+pub fn contact_time<V: Vector>(dr: V, dv: V) -> f64 {
     let b = dr.dot(dv);
     if b >= 0.0 {
         return f64::INFINITY;

@@ -12,33 +12,35 @@
 //! (one cache line); the fields only collisions touch live apart.
 
 use super::cells::NONE;
+use crate::engine::Vector;
+#[cfg(test)]
 use glam::DVec2;
 
 /// Position, velocity and local time of one disk (epoch time, scaled units).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Kin {
+pub struct Kin<V: Vector> {
     /// Position at local time `t`.
-    pub r: DVec2,
+    pub r: V,
     /// Velocity (scaled units).
-    pub v: DVec2,
+    pub v: V,
     /// Local time of `r`.
     pub t: f64,
 }
 
-impl Kin {
+impl<V: Vector> Kin<V> {
     /// Position at time `now` (not wrapped into the box).
     #[inline]
-    pub fn at(&self, now: f64) -> DVec2 {
+    pub fn at(&self, now: f64) -> V {
         self.r + self.v * (now - self.t)
     }
 }
 
-/// The state every event of a disk touches, in one cache line.
+/// The state every event of a disk touches: one cache line for disks, two for spheres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
-pub struct Hot {
+pub struct Hot<V: Vector> {
     /// Kinematics.
-    pub k: Kin,
+    pub k: Kin<V>,
     /// Time of the earliest predicted collision (infinite if none).
     pub cand_time: f64,
     /// Time of the next cell exit.
@@ -51,9 +53,9 @@ pub struct Hot {
 
 /// All per-disk arrays.
 #[derive(Debug, Clone)]
-pub struct Disks {
+pub struct Disks<V: Vector> {
     /// Kinematics and the pending events.
-    pub hot: Vec<Hot>,
+    pub hot: Vec<Hot<V>>,
     /// Number of velocity changes (collisions) of each disk.
     pub count: Vec<u32>,
     /// Time of the last collision (TC model); `-inf` before the first.
@@ -66,9 +68,9 @@ pub struct Disks {
     pub id: Vec<u32>,
 }
 
-impl Disks {
-    /// Disks at rest at time 0 with the given positions and velocities; slot = id.
-    pub fn new(pos: &[DVec2], vel: &[DVec2]) -> Self {
+impl<V: Vector> Disks<V> {
+    /// Disks at time 0 with the given positions and velocities; slot = id.
+    pub fn new(pos: &[V], vel: &[V]) -> Self {
         let n = pos.len();
         let hot = pos.iter().zip(vel).map(|(&r, &v)| Hot {
             k: Kin { r, v, t: 0.0 },
@@ -94,7 +96,7 @@ impl Disks {
 
     /// Kinematics of slot `i`.
     #[inline]
-    pub fn kin(&self, i: usize) -> &Kin {
+    pub fn kin(&self, i: usize) -> &Kin<V> {
         &self.hot[i].k
     }
 
@@ -145,7 +147,7 @@ impl Disks {
     }
 
     /// Total momentum (scaled units), summed in stable-id order.
-    pub fn momentum(&self) -> DVec2 {
+    pub fn momentum(&self) -> V {
         self.slots_by_id()
             .into_iter()
             .map(|s| self.kin(s as usize).v)
@@ -169,10 +171,10 @@ impl Disks {
     }
 
     /// Bytes held per disk by these arrays.
-    pub const BYTES_PER_DISK: usize = size_of::<Hot>() + 4 + 8 + 8 + 4 + 4;
+    pub const BYTES_PER_DISK: usize = size_of::<Hot<V>>() + 4 + 8 + 8 + 4 + 4;
 }
 
-impl super::calendar::Times for Disks {
+impl<V: Vector> super::calendar::Times for Disks<V> {
     /// A scheduled disk's event time: the earlier of its two pending events.
     #[inline]
     fn time(&self, i: u32) -> f64 {
@@ -209,8 +211,8 @@ mod tests {
 
     #[test]
     fn the_hot_record_is_one_cache_line() {
-        assert_eq!(size_of::<Hot>(), 64);
-        assert_eq!(align_of::<Hot>(), 64);
+        assert_eq!(size_of::<Hot<DVec2>>(), 64);
+        assert_eq!(align_of::<Hot<DVec2>>(), 64);
     }
 
     #[test]

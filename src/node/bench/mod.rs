@@ -11,7 +11,6 @@ pub(crate) mod scaling;
 pub(crate) mod sweep;
 
 use crate::config::{EngineKind, Scene};
-use crate::engine::md::Md;
 use crate::node::load;
 use anyhow::Context;
 use cpu_time::ProcessTime;
@@ -174,9 +173,17 @@ pub fn main(a: &BenchArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs replica `k` of `scene` with no observer and times it.
 pub(super) fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
+    match scene.dimension {
+        crate::config::Dimension::Two => bench_in::<glam::DVec2>(scene, k),
+        crate::config::Dimension::Three => bench_in::<glam::DVec3>(scene, k),
+    }
+}
+
+/// [`bench_one`] in `V::D` dimensions.
+fn bench_in<V: crate::engine::Vector>(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
     let cpu = ProcessTime::now();
     let wall = Instant::now();
-    let mut md = Md::new(scene.md_params(k))?;
+    let mut md = crate::engine::md::MdCore::<V>::new(scene.md_params(k))?;
     let r = md.run(&mut ());
     let row = BenchRow {
         scene: scene.name.clone(),
@@ -192,7 +199,7 @@ pub(super) fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
     };
     println!(
         "{} run {k}: N = {}, n = {}, {} collisions (tau {:.0}), {:.3} M collisions/CPU-s, \
-         {:.2} s CPU, {:.2} s wall, {:.2} crossings/collision, {:.0} B/disk, {}^2 cells",
+         {:.2} s CPU, {:.2} s wall, {:.2} crossings/collision, {:.0} B/disk, {}^{} cells",
         row.scene,
         row.particles,
         row.density,
@@ -203,7 +210,8 @@ pub(super) fn bench_one(scene: &Scene, k: u32) -> anyhow::Result<BenchRow> {
         row.wall_seconds,
         row.crossings_per_collision,
         row.bytes_per_disk,
-        row.cells
+        row.cells,
+        V::D
     );
     Ok(row)
 }

@@ -2,13 +2,15 @@
 //!
 //! Owns: the MD process until the transport exists: progress on a terminal, a one-line
 //! summary per run on stdout, and (with `--out`) a per-snapshot CSV and a JSON report.
+//! Disks and spheres go through the same code (generic over the engine's [`Vector`]).
 
 use crate::bus::publish;
-use crate::config::{EngineKind, Scene};
-use crate::engine::md::{Md, Outcome, RunReport};
-use crate::engine::{Control, Observer, Snapshot};
+use crate::config::{Dimension, EngineKind, Scene};
+use crate::engine::md::{MdCore, Outcome, RunReport};
+use crate::engine::{Control, Observer, Snapshot, Vector};
 use crate::node::{EXIT_COLLAPSE, progress};
 use anyhow::Context;
+use glam::{DVec2, DVec3};
 use indicatif::ProgressBar;
 use serde::Serialize;
 use std::io::Write;
@@ -24,14 +26,14 @@ pub struct MdArgs {
 }
 
 /// Forwards everything to two observers; stops when either asks.
-pub(super) struct Both<'a, A: Observer, B: Observer>(pub(super) &'a mut A, pub(super) &'a mut B);
+pub(super) struct Both<'a, A, B>(pub(super) &'a mut A, pub(super) &'a mut B);
 
-impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
-    fn on_collision(&mut self, c: &crate::engine::CollisionRecord) {
+impl<V: Vector, A: Observer<V>, B: Observer<V>> Observer<V> for Both<'_, A, B> {
+    fn on_collision(&mut self, c: &crate::engine::CollisionRecord<V>) {
         self.0.on_collision(c);
         self.1.on_collision(c);
     }
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         let (a, b) = (self.0.on_snapshot(s), self.1.on_snapshot(s));
         if a == Control::Stop || b == Control::Stop {
             Control::Stop
@@ -66,8 +68,8 @@ pub(super) struct Collector {
     pub(super) start: Instant,
 }
 
-impl Observer for Collector {
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+impl<V: Vector> Observer<V> for Collector {
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         self.rows.push(Row {
             tau: s.tau,
             time: s.time,
@@ -131,8 +133,27 @@ fn run_one(
     out: Option<&Path>,
     bus: crate::node::engines::args::Bus<'_>,
 ) -> anyhow::Result<bool> {
+    match scene.dimension {
+        Dimension::Two => run_in::<DVec2>(scene, k, out, bus),
+        Dimension::Three => {
+            anyhow::bail!("3D: pending wire v2 ({})", std::any::type_name::<DVec3>())
+        }
+    }
+}
+
+/// [`run_one`] in `V::D` dimensions.
+fn run_in<V: Vector>(
+    scene: &Scene,
+    k: u32,
+    out: Option<&Path>,
+    bus: crate::node::engines::args::Bus<'_>,
+) -> anyhow::Result<bool>
+where
+    publish::Stream: Observer<V>,
+{
     let p = scene.md_params(k);
-    let mut md = Md::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
+    let mut md =
+        MdCore::<V>::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
     let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
     let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
     let start = Instant::now();
