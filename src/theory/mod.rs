@@ -1,14 +1,20 @@
-//! Kinetic-theory reference values for smooth inelastic hard disks.
+//! Kinetic-theory reference values for smooth inelastic hard disks (d = 2) and spheres (d = 3).
 //!
 //! This module owns the *reference numbers* that the simulations are tested against: pure
 //! functions of the physical parameters, with no state and no simulation. Every formula is quoted
-//! from `docs/theory/theory.md` (which derives or checks each of them in `docs/theory/theory.py`), and the
-//! unit tests compare each function with `tests/data/theory_values.json`, a verbatim copy of the
-//! numbers that script computed.
+//! from `docs/theory/theory.md` (which derives or checks each of them in `docs/theory/theory.py`
+//! and `docs/theory/theory3d.py`), and the unit tests compare each function with
+//! `tests/data/theory_values.json`, a verbatim copy of the numbers those scripts computed.
+//!
+//! The free functions below are the d = 2 API (disks, the paper's setting). The same quantities
+//! for either dimension are methods of [`Dim`]: `Dim::Two.f(..)` equals `f(..)` value for value,
+//! and `Dim::Three` gives the hard-sphere values (theory.md §10). Submodules: [`Dim`] and the box
+//! (`dim`), `structure` (g₀, S(0)), `transport` (ζ*, a₂, η*, L_c, s⊥), `collisions` (P(φ),
+//! P(|b|), Γ) and the quadrature behind P(φ).
 //!
 //! Setting and conventions (theory.md, header and §0):
 //! - smooth inelastic hard disks, d = 2, with σ = m = k_B = 1, so lengths are in σ, number
-//!   densities in σ⁻² and masses in m;
+//!   densities in σ⁻² and masses in m (spheres: σ⁻³, T = m⟨v²⟩/3 with T(0) = 1);
 //! - the energy unit is the initial kinetic energy per particle, ⟨v²⟩/2 = 1, so T(0) = 1 and
 //!   v₀(0) = √2; times are in units of σ√(m/T(0));
 //! - τ = (number of binary collisions)/N, each collision counted once; Haff's law is then
@@ -17,16 +23,18 @@
 //!   (the paper uses L = 80 λ_H);
 //! - a₂ is the kurtosis coefficient of the Sonine expansion; a₂ = 0 gives the lowest order.
 
-use std::f64::consts::{PI, SQRT_2};
-
+mod collisions;
+mod dim;
 mod quadrature;
+mod structure;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_3d;
+mod transport;
 
-use quadrature::{PHI_TOL, elastic_norm, integrate, phi_kernel, phi_norm};
-
-/// Dimension of the system (disks).
-const DIM: f64 = 2.0;
+pub use dim::Dim;
+pub use structure::g0_carnahan_starling;
 
 // ---------------------------------------------------------------------------------------------
 // Geometry of the box
@@ -36,7 +44,7 @@ const DIM: f64 = 2.0;
 ///
 /// Source: the paper's definition (theory.md, header); it equals ⟨|v|⟩/ν_B (theory.md §4).
 pub fn lambda_h(n: f64) -> f64 {
-    1.0 / (2.0 * SQRT_2 * n)
+    Dim::Two.lambda_h(n)
 }
 
 /// Side L = `box_mfp` · λ_H(n) of the square periodic box, in σ.
@@ -44,7 +52,7 @@ pub fn lambda_h(n: f64) -> f64 {
 /// `box_mfp` is the side in units of λ_H (80 in the paper); `n` is in σ⁻². Source: theory.md §3
 /// (L = 565.685 σ at n = 0.05, 2262.742 σ at n = 0.0125).
 pub fn box_side(n: f64, box_mfp: f64) -> f64 {
-    box_mfp * lambda_h(n)
+    Dim::Two.box_side(n, box_mfp)
 }
 
 /// Number of particles N = n L² (rounded to the nearest integer) in a box of side
@@ -53,8 +61,7 @@ pub fn box_side(n: f64, box_mfp: f64) -> f64 {
 /// N = box_mfp²/(8n): 16000 at n = 0.05 and 64000 at n = 0.0125 for L = 80 λ_H ("N = 800/n",
 /// theory.md §7).
 pub fn particles_for(n: f64, box_mfp: f64) -> usize {
-    let side = box_side(n, box_mfp);
-    (n * side * side).round() as usize
+    Dim::Two.particles_for(n, box_mfp)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -64,9 +71,11 @@ pub fn particles_for(n: f64, box_mfp: f64) -> usize {
 /// Lowest-order dimensionless cooling rate ζ*₀ = (2+d)/(4d)·(1−α²), for d = 2: (1−α²)/2.
 ///
 /// Per binary collision in τ units (T = T₀e^{−2ζ*τ}); 0.095 at α = 0.9. Source: BDKS 1998,
-/// Brey & Cubero 2001 (theory.md §1), and the paper's Eq. (zeta).
+/// Brey & Cubero 2001 (theory.md §1), and the paper's Eq. (zeta). In d = 2 the BDKS value and the
+/// per-collision value (1−α²)/d coincide; for spheres they differ ([`Dim::zeta0`],
+/// [`Dim::zeta0_bdks`], theory.md §10.3).
 pub fn zeta0(alpha: f64) -> f64 {
-    (2.0 + DIM) / (4.0 * DIM) * (1.0 - alpha * alpha)
+    Dim::Two.zeta0(alpha)
 }
 
 /// Kurtosis a₂ of the homogeneous cooling state, van Noije & Ernst (1998), linear in a₂:
@@ -74,8 +83,7 @@ pub fn zeta0(alpha: f64) -> f64 {
 ///
 /// Dimensionless; −0.026862 at α = 0.9. Source: theory.md §1 (re-derived exactly in theory.py).
 pub fn a2_vne(alpha: f64) -> f64 {
-    let den = 9.0 + 24.0 * DIM - alpha * (41.0 - 8.0 * DIM) + 30.0 * alpha * alpha * (1.0 - alpha);
-    sonine_numerator(alpha) / den
+    Dim::Two.a2_vne(alpha)
 }
 
 /// Kurtosis a₂ from the "alternative" linearization (divide the HCS condition by 1 + a₂ first):
@@ -84,13 +92,7 @@ pub fn a2_vne(alpha: f64) -> f64 {
 /// Dimensionless; −0.027603 at α = 0.9. Source: theory.md §1 (attribution to Brilliantov &
 /// Pöschel unverified there; the formula is derived in theory.py).
 pub fn a2_alt(alpha: f64) -> f64 {
-    let den = 25.0 + 24.0 * DIM - alpha * (57.0 - 8.0 * DIM) - 2.0 * alpha * alpha * (1.0 - alpha);
-    sonine_numerator(alpha) / den
-}
-
-/// Common numerator 16(1−α)(1−2α²) of the linear a₂ formulas.
-fn sonine_numerator(alpha: f64) -> f64 {
-    16.0 * (1.0 - alpha) * (1.0 - 2.0 * alpha * alpha)
+    Dim::Two.a2_alt(alpha)
 }
 
 /// First-Sonine cooling rate ζ* = ζ*₀(1 + 3a₂/16) (the same factor for every d; BDKS write
@@ -99,13 +101,14 @@ fn sonine_numerator(alpha: f64) -> f64 {
 /// Dimensionless, per Maxwellian collision time as in BDKS (ζ = ζ*ν₀); a₂ = 0 gives ζ*₀.
 /// 0.094522 at α = 0.9 with a₂ᵛᴺᴱ. Source: van Noije & Ernst 1998, BDKS 1998 (theory.md §1).
 pub fn zeta_sonine(alpha: f64, a2: f64) -> f64 {
-    zeta0(alpha) * (1.0 + 3.0 * a2 / 16.0)
+    Dim::Two.zeta_sonine(alpha, a2)
 }
 
 /// Ratio ν/ν_M = 1 − a₂/16 of the HCS collision frequency to the Maxwellian one (first order in
-/// a₂; the exact d = 2 ansatz value is (1+3a₂/32)(1−5a₂/32)).
+/// a₂; the exact ansatz value is (1+3a₂/32)(1−5a₂/32), in d = 2 and 3 alike).
 ///
-/// Dimensionless; 1.001679 with a₂ᵛᴺᴱ at α = 0.9. Source: theory.md §1.
+/// Dimensionless; 1.001679 with a₂ᵛᴺᴱ at α = 0.9 (disks), 1.000910 for spheres. Source:
+/// theory.md §1 and §10.3.
 pub fn collision_frequency_hcs_factor(a2: f64) -> f64 {
     1.0 - a2 / 16.0
 }
@@ -115,7 +118,7 @@ pub fn collision_frequency_hcs_factor(a2: f64) -> f64 {
 ///
 /// Dimensionless; 0.094363 at α = 0.9 with a₂ᵛᴺᴱ. Source: theory.md §1 (= ζ*₀⟨w²⟩_coll/(4T/m)).
 pub fn zeta_eff(alpha: f64, a2: f64) -> f64 {
-    zeta_sonine(alpha, a2) / collision_frequency_hcs_factor(a2)
+    Dim::Two.zeta_eff(alpha, a2)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -128,7 +131,7 @@ pub fn zeta_eff(alpha: f64, a2: f64) -> f64 {
 /// Dimensionless (units of ν₀ = nT/η₀); 1.021250 (a₂ = 0) and 1.022107 (a₂ᵛᴺᴱ) at α = 0.9.
 /// Source: BDKS 1998 (1 − c*/64), Brey & Cubero 2001; re-derived in theory.py (theory.md §2).
 pub fn nu_eta_star(alpha: f64, a2: f64) -> f64 {
-    3.0 / (4.0 * DIM) * (1.0 - alpha + 2.0 * DIM / 3.0) * (1.0 + alpha) * (1.0 - a2 / 32.0)
+    Dim::Two.nu_eta_star(alpha, a2)
 }
 
 /// Reduced shear viscosity η* = 1/(ν*_η − ζ*/2), with ζ* = ζ*₀(1 + 3a₂/16) the first-Sonine
@@ -137,23 +140,16 @@ pub fn nu_eta_star(alpha: f64, a2: f64) -> f64 {
 /// Dimensionless (units of the elastic η₀); 1.026958 (a₂ = 0) and 1.025803 (a₂ᵛᴺᴱ) at α = 0.9.
 /// Source: BDKS 1998, Brey & Cubero 2001 (theory.md §2).
 pub fn eta_star(alpha: f64, a2: f64) -> f64 {
-    1.0 / (nu_eta_star(alpha, a2) - zeta_sonine(alpha, a2) / 2.0)
-}
-
-/// Prefactor C_d(2+d)Γ(d/2)/(2π^{(d−3)/2}) of the paper's Eq. (lc) for d = 2: 4√(2π) = 10.0265.
-///
-/// It is also the numerator of k* for a box measured in λ_H (see [`kstar`]).
-fn four_sqrt_two_pi() -> f64 {
-    4.0 * (2.0 * PI).sqrt()
+    Dim::Two.eta_star(alpha, a2)
 }
 
 /// Critical box length of the shear instability, L_c/λ_H = 4√(2π)·√(η*/(2ζ*)) (paper's Eq. (lc)
-/// for d = 2), with η* = [`eta_star`] and ζ* = [`zeta_sonine`].
+/// for d = 2; prefactor [`Dim::lc_prefactor`]), with η* = [`eta_star`] and ζ* = [`zeta_sonine`].
 ///
 /// In units of λ_H; 23.3562 with a₂ᵛᴺᴱ (the paper's 23.36) and 23.3104 at lowest order (a₂ = 0),
 /// α = 0.9. Source: theory.md §2.
 pub fn lc_over_lambda_h(alpha: f64, a2: f64) -> f64 {
-    four_sqrt_two_pi() * (eta_star(alpha, a2) / (2.0 * zeta_sonine(alpha, a2))).sqrt()
+    Dim::Two.lc_over_lambda_h(alpha, a2)
 }
 
 /// Smallest reduced wave number of the box, k* = 2π/(√π nσ L) with L = `box_mfp`·λ_H, i.e.
@@ -161,7 +157,7 @@ pub fn lc_over_lambda_h(alpha: f64, a2: f64) -> f64 {
 ///
 /// Dimensionless; √(2π)/20 = 0.125331 at L = 80 λ_H (k*² = π/200). Source: theory.md §2.
 pub fn kstar(box_mfp: f64) -> f64 {
-    four_sqrt_two_pi() / box_mfp
+    Dim::Two.kstar(box_mfp)
 }
 
 /// Growth rate of the shear (transverse velocity) mode, scaled by v₀(t) and per unit τ:
@@ -171,8 +167,7 @@ pub fn kstar(box_mfp: f64) -> f64 {
 /// lowest order for α = 0.9, L = 80 λ_H (the paper's 8.64·10⁻², 2s⊥ = 0.173). Source: linearized
 /// Navier–Stokes, theory.md §2. It vanishes at `box_mfp` = [`lc_over_lambda_h`].
 pub fn s_perp(alpha: f64, a2: f64, box_mfp: f64) -> f64 {
-    let k = kstar(box_mfp);
-    zeta_sonine(alpha, a2) - eta_star(alpha, a2) * k * k / 2.0
+    Dim::Two.s_perp(alpha, a2, box_mfp)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -183,7 +178,7 @@ pub fn s_perp(alpha: f64, a2: f64, box_mfp: f64) -> f64 {
 ///
 /// Dimensionless; 0.039270 at n = 0.05, 0.009817 at n = 0.0125. Source: theory.md §3.
 pub fn packing_fraction(n: f64) -> f64 {
-    PI * n / 4.0
+    Dim::Two.packing_fraction(n)
 }
 
 /// Henderson (1975) pair correlation at contact for hard disks, g₀ = (1 − 7η/16)/(1 − η)², with
@@ -191,8 +186,7 @@ pub fn packing_fraction(n: f64) -> f64 {
 ///
 /// Dimensionless; 1.064807 at n = 0.05, 1.015547 at n = 0.0125. Source: theory.md §3.
 pub fn g0_henderson(n: f64) -> f64 {
-    let eta = packing_fraction(n);
-    (1.0 - 7.0 * eta / 16.0) / ((1.0 - eta) * (1.0 - eta))
+    Dim::Two.g0(n)
 }
 
 /// Contact value of g in the homogeneous cooling state as measured by the paper's Eq. (g)
@@ -201,17 +195,7 @@ pub fn g0_henderson(n: f64) -> f64 {
 /// Dimensionless; 1.123963 (n = 0.05) and 1.071966 (n = 0.0125) at α = 0.9, the paper's Fig. 6
 /// lines. Source: paper's Eq. (ghcs), theory.md §3.
 pub fn g_hcs(n: f64, alpha: f64) -> f64 {
-    (1.0 + alpha) / (2.0 * alpha) * g0_henderson(n)
-}
-
-/// Henderson equation of state Z = βp/n = (1 + η²/8)/(1 − η)² = 1 + 2ηg₀.
-fn henderson_z(eta: f64) -> f64 {
-    (1.0 + eta * eta / 8.0) / ((1.0 - eta) * (1.0 - eta))
-}
-
-/// Derivative dZ/dη of the Henderson EOS, [η(1−η)/4 + 2(1 + η²/8)]/(1 − η)³.
-fn henderson_dz_deta(eta: f64) -> f64 {
-    (eta * (1.0 - eta) / 4.0 + 2.0 * (1.0 + eta * eta / 8.0)) / (1.0 - eta).powi(3)
+    Dim::Two.g_hcs(n, alpha)
 }
 
 /// Static structure factor at k → 0 of elastic hard disks, S(0) = [∂(βp)/∂n]⁻¹ = 1/(Z + ηZ′(η))
@@ -220,8 +204,7 @@ fn henderson_dz_deta(eta: f64) -> f64 {
 /// Dimensionless; 0.85278 at n = 0.05, 0.96136 at n = 0.0125. It reduces the variance of cell
 /// counts relative to Poisson. Source: theory.md §3.
 pub fn structure_factor_s0(n: f64) -> f64 {
-    let eta = packing_fraction(n);
-    1.0 / (henderson_z(eta) + eta * henderson_dz_deta(eta))
+    Dim::Two.structure_factor_s0(n)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -234,7 +217,7 @@ pub fn structure_factor_s0(n: f64) -> f64 {
 /// 0.188732 at n = 0.05 and 0.045000 at n = 0.0125 for T = 1; total collisions per unit time are
 /// Nν_E/2. Source: theory.md §4.
 pub fn enskog_collision_frequency(n: f64, t: f64) -> f64 {
-    g0_henderson(n) * boltzmann_collision_frequency(n, t)
+    Dim::Two.enskog_collision_frequency(n, t)
 }
 
 /// Boltzmann (low-density, g₀ = 1) collision frequency per particle in 2D, ν_B = 2nσ√(πT/m);
@@ -242,7 +225,7 @@ pub fn enskog_collision_frequency(n: f64, t: f64) -> f64 {
 ///
 /// `n` in σ⁻², `t` in units of T(0); result per unit time. Source: theory.md §0 and §4.
 pub fn boltzmann_collision_frequency(n: f64, t: f64) -> f64 {
-    2.0 * n * (PI * t).sqrt()
+    Dim::Two.boltzmann_collision_frequency(n, t)
 }
 
 /// Haff's law in collision time, T(τ)/T₀ = e^{−2ζτ}, with τ = (binary collisions)/N.
@@ -260,7 +243,7 @@ pub fn haff_temperature(tau: f64, zeta: f64) -> f64 {
 /// prints (g₀ cancels in τ). Units of time; t₀ = 111.55 (n = 0.05) and 467.83 (n = 0.0125) with
 /// the Enskog factor at α = 0.9. Source: theory.md §4 (paper's t₀ formula, t₀⁻¹ = ζ*ν₀(T₀)/2).
 pub fn haff_t0(n: f64, alpha: f64, g0: f64) -> f64 {
-    2.0 / (zeta0(alpha) * g0 * boltzmann_collision_frequency(n, 1.0))
+    Dim::Two.haff_t0(n, alpha, g0)
 }
 
 /// Real time of Haff's law as a function of collision time, t(τ) = t₀(e^{ζτ} − 1).
@@ -298,10 +281,7 @@ pub fn haff_temperature_of_time(t: f64, t0: f64) -> f64 {
 /// Per radian (∫₀^π P dφ = 1); 0.13185 at 0°, 0.33762 at 90°, 0.45016 at 180°. Returns 0 outside
 /// [0, π]. Source: theory.md §5 (derived analytically there).
 pub fn p_phi_elastic(phi: f64) -> f64 {
-    if !(0.0..=PI).contains(&phi) {
-        return 0.0;
-    }
-    phi_kernel(phi, 0.0) / elastic_norm()
+    Dim::Two.p_phi_elastic(phi)
 }
 
 /// Mean collision angle ⟨φ⟩/π of a colliding pair for the first-order Sonine HCS distribution
@@ -310,8 +290,7 @@ pub fn p_phi_elastic(phi: f64) -> f64 {
 /// Dimensionless (fraction of π), by quadrature; 0.595167 for a₂ = 0 and 0.595758 for a₂ᵛᴺᴱ at
 /// α = 0.9 (d⟨φ⟩/da₂ = −0.0220π). Source: theory.md §5.
 pub fn phi_mean_over_pi(a2: f64) -> f64 {
-    let first = integrate(&|p| p * phi_kernel(p, a2), 0.0, PI, PHI_TOL);
-    first / phi_norm(a2) / PI
+    Dim::Two.phi_mean_over_pi(a2)
 }
 
 /// Mean collision angle ⟨φ⟩_el/π of a colliding pair in an elastic uncorrelated gas, computed by
@@ -320,7 +299,7 @@ pub fn phi_mean_over_pi(a2: f64) -> f64 {
 /// Dimensionless (fraction of π); 0.595167 (107.130°; the paper's "≃ 0.59π ∼ 107°"). An unweighted
 /// pair would give 1/2. Source: theory.md §5.
 pub fn phi_mean_elastic_over_pi() -> f64 {
-    phi_mean_over_pi(0.0)
+    Dim::Two.phi_mean_elastic_over_pi()
 }
 
 /// Elastic finite-N value of Γ = ⟨c_i·c_j/|c_i − c_j|⟩_coll with zero total momentum:
@@ -329,7 +308,7 @@ pub fn phi_mean_elastic_over_pi() -> f64 {
 /// Dimensionless; −4.99e-5, −1.25e-5 and −3.9e-7 for N = 16000, 64000, 2.048·10⁶.
 /// Source: theory.md §5.
 pub fn gamma_finite_n(n_particles: usize) -> f64 {
-    -(2.0 / PI).sqrt() / (n_particles as f64 - 1.0)
+    Dim::Two.gamma_finite_n(n_particles)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,7 +1,8 @@
-//! Numerical integration for the collision-angle statistics: the angle kernel K(φ; a₂), its
-//! normalization Z(a₂) = ∫₀^π K dφ (with the elastic Z cached), and the adaptive Simpson
-//! quadrature they are computed with.
+//! Numerical integration for the collision-angle statistics: the angle kernel K_d(φ; a₂) of d = 2
+//! and 3, its normalization Z_d(a₂) = ∫₀^π K_d dφ (with the elastic Z_d cached), and the
+//! adaptive Simpson quadrature they are computed with.
 
+use super::Dim;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
@@ -14,28 +15,53 @@ pub(super) const PHI_TOL: f64 = 1e-12;
 /// Maximum bisection depth of the adaptive quadrature.
 const MAX_DEPTH: u32 = 40;
 
-/// Integrand of K(φ; a₂): sin u √(1 − cos φ sin u)·[1 + a₂(11/8 − 35 sin²u/16)].
-fn kernel_integrand(u: f64, cos_phi: f64, a2: f64) -> f64 {
+/// Integrand of K_d(φ; a₂): sin^{d−1}u √(1 − cos φ sin u)·[1 + a₂(A_d − B_d sin²u)], with
+/// (A₂, B₂) = (11/8, 35/16) and (A₃, B₃) = (23/8, 63/16) (theory.md §5, §10.5).
+fn kernel_integrand(dim: Dim, u: f64, cos_phi: f64, a2: f64) -> f64 {
     let s = u.sin();
-    let weight = 1.0 + a2 * (11.0 / 8.0 - 35.0 * s * s / 16.0);
-    s * (1.0 - cos_phi * s).max(0.0).sqrt() * weight
+    let root = (1.0 - cos_phi * s).max(0.0).sqrt();
+    match dim {
+        Dim::Two => {
+            let weight = 1.0 + a2 * (11.0 / 8.0 - 35.0 * s * s / 16.0);
+            s * root * weight
+        }
+        Dim::Three => {
+            let weight = 1.0 + a2 * (23.0 / 8.0 - 63.0 * s * s / 16.0);
+            s * s * root * weight
+        }
+    }
 }
 
-/// Unnormalized angle density K(φ; a₂) = ∫₀^{π/2} kernel du (theory.md §5).
-pub(super) fn phi_kernel(phi: f64, a2: f64) -> f64 {
+/// Unnormalized angle density K_d(φ; a₂) = sin^{d−2}φ ∫₀^{π/2} kernel du (theory.md §5, §10.5).
+pub(super) fn phi_kernel(dim: Dim, phi: f64, a2: f64) -> f64 {
     let c = phi.cos();
-    integrate(&|u| kernel_integrand(u, c, a2), 0.0, PI / 2.0, KERNEL_TOL)
+    let inner = integrate(
+        &|u| kernel_integrand(dim, u, c, a2),
+        0.0,
+        PI / 2.0,
+        KERNEL_TOL,
+    );
+    match dim {
+        Dim::Two => inner,
+        Dim::Three => phi.sin() * inner,
+    }
 }
 
-/// Normalization Z(a₂) = ∫₀^π K(φ; a₂) dφ.
-pub(super) fn phi_norm(a2: f64) -> f64 {
-    integrate(&|p| phi_kernel(p, a2), 0.0, PI, PHI_TOL)
+/// Normalization Z_d(a₂) = ∫₀^π K_d(φ; a₂) dφ.
+pub(super) fn phi_norm(dim: Dim, a2: f64) -> f64 {
+    integrate(&|p| phi_kernel(dim, p, a2), 0.0, PI, PHI_TOL)
 }
 
-/// Elastic normalization Z = ∫₀^π K(φ) dφ = 2.961922 per radian, computed once and cached.
-pub(super) fn elastic_norm() -> f64 {
-    static NORM: OnceLock<f64> = OnceLock::new();
-    *NORM.get_or_init(|| phi_norm(0.0))
+/// Elastic normalization Z_d = ∫₀^π K_d(φ) dφ, computed once per dimension and cached:
+/// 2.961922 (d = 2) and 1.508494 (d = 3) per radian.
+pub(super) fn elastic_norm(dim: Dim) -> f64 {
+    static TWO: OnceLock<f64> = OnceLock::new();
+    static THREE: OnceLock<f64> = OnceLock::new();
+    let cell = match dim {
+        Dim::Two => &TWO,
+        Dim::Three => &THREE,
+    };
+    *cell.get_or_init(|| phi_norm(dim, 0.0))
 }
 
 // ---------------------------------------------------------------------------------------------

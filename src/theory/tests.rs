@@ -1,29 +1,32 @@
 //! Unit tests of the theory module against `tests/data/theory_values.json`.
 
+use super::quadrature::{elastic_norm, integrate, phi_norm};
+use super::structure::henderson_z;
 use super::*;
 use serde_json::Value;
+use std::f64::consts::PI;
 
-const ALPHA: f64 = 0.9;
-const BOX_MFP: f64 = 80.0;
+pub(super) const ALPHA: f64 = 0.9;
+pub(super) const BOX_MFP: f64 = 80.0;
 const CELLS: usize = 900;
 /// Relative tolerance for every comparison with theory_values.json.
-const REL: f64 = 1e-6;
+pub(super) const REL: f64 = 1e-6;
 
 /// The reference numbers written by docs/theory/theory.py (verbatim copy).
-fn reference() -> Value {
+pub(super) fn reference() -> Value {
     serde_json::from_str(include_str!("../../tests/data/theory_values.json"))
         .expect("theory_values.json parses")
 }
 
 /// Number stored under `path` (keys separated by '/').
-fn value(path: &str) -> f64 {
+pub(super) fn value(path: &str) -> f64 {
     let root = reference();
     let node = path.split('/').fold(&root, |v, k| &v[k]);
     node.as_f64()
         .unwrap_or_else(|| panic!("no number under {path}"))
 }
 
-fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
+pub(super) fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
     let err = ((actual - expected) / expected).abs();
     println!("{what}: {actual:.12} vs {expected:.12} (rel {err:.2e})");
     assert!(
@@ -32,7 +35,7 @@ fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
     );
 }
 
-fn assert_abs(what: &str, actual: f64, expected: f64, abs: f64) {
+pub(super) fn assert_abs(what: &str, actual: f64, expected: f64, abs: f64) {
     let err = (actual - expected).abs();
     println!("{what}: {actual:.12} vs {expected} (abs {err:.2e})");
     assert!(
@@ -41,7 +44,7 @@ fn assert_abs(what: &str, actual: f64, expected: f64, abs: f64) {
     );
 }
 
-fn check(key: &str, actual: f64) {
+pub(super) fn check(key: &str, actual: f64) {
     assert_rel(key, actual, value(key), REL);
 }
 
@@ -231,7 +234,7 @@ fn collision_angle() {
     }
     // theory.md §5: normalization ratio Z(a₂)/Z(0) = 1 − a₂/16 (first order in a₂, exact
     // here since the weight is linear in a₂).
-    let ratio = phi_norm(a2) / phi_norm(0.0);
+    let ratio = phi_norm(Dim::Two, a2) / phi_norm(Dim::Two, 0.0);
     assert_rel(
         "Z(a2)/Z(0)",
         ratio,
@@ -242,7 +245,7 @@ fn collision_angle() {
     assert_rel("int P_el dphi", total, 1.0, 1e-9);
     assert_eq!(p_phi_elastic(-0.1), 0.0);
     // theory.md §5 quotes Z = 2.961922 per radian (6 decimals).
-    assert_abs("Z", elastic_norm(), 2.961922, 5e-7);
+    assert_abs("Z", elastic_norm(Dim::Two), 2.961922, 5e-7);
 }
 
 #[test]
