@@ -35,7 +35,9 @@ usage: $prog [--edmd DIR [--variant Cell|Single] [--thermostat shipped|on|off]]
   --variant V    Cell (default) or Single
   --thermostat   shipped (default: leave the source alone; Cell ships it off,
                  Single ships it ON), on, or off
-  --gran BIN     also run gran-node's 3D MD: BIN bench ... (see run_gran)
+  --gran BIN     also run gran-node's 3D MD (BIN bench --scene, same N and phi),
+                 alternating with EDMD run by run
+  --gran-tau T   gran-node's run length in collisions per sphere (default 100)
   --n N          number of spheres; EDMD's FCC start needs N = 4*k^3
                  (e.g. 4000, 16384, 62500)
   --phi PHI      packing fraction
@@ -48,7 +50,8 @@ EOF
 die() { echo "$prog: error: $*" >&2; exit 1; }
 note() { echo "$prog: $*" >&2; }
 
-edmd_dir="" variant="Cell" thermostat="shipped" gran_bin=""
+edmd_dir="" variant="Cell" thermostat="shipped" gran_bin="" gran_tau=100
+edmd_built="" thermo_state=""
 n="" phi="" runtime="" repeat=1 keep=0
 
 while [ $# -gt 0 ]; do
@@ -57,6 +60,7 @@ while [ $# -gt 0 ]; do
         --variant) variant=${2:?--variant needs Cell or Single}; shift 2 ;;
         --thermostat) thermostat=${2:?--thermostat needs shipped, on or off}; shift 2 ;;
         --gran) gran_bin=${2:?--gran needs a binary}; shift 2 ;;
+        --gran-tau) gran_tau=${2:?--gran-tau needs a number}; shift 2 ;;
         --n) n=${2:?--n needs a number}; shift 2 ;;
         --phi) phi=${2:?--phi needs a number}; shift 2 ;;
         --time) runtime=${2:?--time needs a number}; shift 2 ;;
@@ -154,8 +158,14 @@ run_edmd() {
     note "built: $(grep -m1 -E '^(gcc|cc|g\+\+|clang)' "$buildlog" || echo 'make (see Makefile)')"
     [ -x "$dir/md" ] || die "build produced no $dir/md"
 
-    local i out coll simt cells cpu_s
-    for ((i = 1; i <= repeat; i++)); do
+    edmd_built="$dir"
+    thermo_state="$thermo"
+}
+
+# run_edmd_once I: one timed run of the built copy.
+run_edmd_once() {
+    local i=$1 dir=$edmd_built thermo=$thermo_state out coll simt cells cpu_s
+    {
         out="$work/run$i.out"
         (cd "$dir" && timed_run "$out" ./md) || { tail -n 20 "$out" >&2; die "EDMD run failed (see output above)"; }
         cpu_s=$(cat "$work/cpu_s")
@@ -168,32 +178,49 @@ run_edmd() {
         cells=$(grep -E '^(Cells|Maximum cellsize)' "$out" | tr '\n' ' ')
         note "edmd $variant run $i: last report at t=$simt, usethermostat=$thermo, $cells"
         echo "edmd $variant N=$n phi=$phi collisions=$coll cpu_s=$cpu_s us_per_collision=$(awk -v c="$cpu_s" -v k="$coll" 'BEGIN { printf "%.3f", 1e6 * c / k }')"
-    done
+    }
 }
 
-# >>>>>>>>>>>>>>>>>>>>>>>> GRAN-NODE 3D HOOK (TO BE FILLED IN) >>>>>>>>>>>>>>>>>>>>>>>>
-# gran-node has no 3D MD yet.  When it does, make this call its real
-# `BIN bench ...` command line (elastic, hard spheres, N, phi, run time) and
-# make that print the number of collisions it processed (e.g. "collisions=123").
+# gran-node's side: a scene file with the same N and phi (n = 6 phi / pi, cube side
+# (N/n)^(1/3), as EDMD's box), elastic, no warm-up, run for --gran-tau collisions per
+# sphere by `BIN bench --scene FILE`, which prints "... K collisions (tau T) ...".
 run_gran() {
-    local out cpu_s coll
-    out="$work/gran.out"
-    # TODO(gran-node 3D): replace these arguments with the real bench CLI.
-    if ! timed_run "$out" "$gran_bin" bench --dim 3 --n "$n" --phi "$phi" --time "$runtime"; then
+    local out cpu_s coll scene density
+    out="$work/gran.out" scene="$work/gran-3d.toml"
+    density=$(awk -v p="$phi" 'BEGIN { printf "%.10g", 6 * p / 3.141592653589793 }')
+    cat >"$scene" <<EOF
+[scene]
+name = "edmd3d-peer"
+engine = "md"
+dimension = 3
+density = $density
+particles = $n
+restitution = 1.0
+warmup_tau = 0.0
+tau_max = $gran_tau
+snapshot_every = $gran_tau
+collision_window = $gran_tau
+runs = 1
+seed = 1
+EOF
+    if ! timed_run "$out" "$gran_bin" bench --scene "$scene"; then
         cat "$out" >&2; die "gran-node bench failed: $gran_bin"
     fi
     cpu_s=$(cat "$work/cpu_s")
-    coll=$(grep -o 'collisions=[0-9]*' "$out" | tail -n 1 | cut -d= -f2)
+    coll=$(grep -o '[0-9]* collisions (tau' "$out" | tail -n 1 | awk '{print $1}')
     if [ -z "$coll" ] || [ "$coll" -eq 0 ]; then
         cat "$out" >&2
-        die "TODO(gran-node 3D): could not read 'collisions=N' from '$gran_bin bench' output"
+        die "could not read the collision count from '$gran_bin bench --scene $scene'"
     fi
+    note "gran: $(grep -o '[0-9]*^3 cells' "$out" | head -n 1)"
     echo "gran 3d N=$n phi=$phi collisions=$coll cpu_s=$cpu_s us_per_collision=$(awk -v c="$cpu_s" -v k="$coll" 'BEGIN { printf "%.3f", 1e6 * c / k }')"
 }
-# <<<<<<<<<<<<<<<<<<<<<<<< END GRAN-NODE 3D HOOK <<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<<
 
+# One sitting: EDMD and gran-node alternate, K times each, so that both see the same
+# load on a shared machine; compare their medians as a ratio.
 [ -z "$edmd_dir" ] || run_edmd
-if [ -n "$gran_bin" ]; then
-    [ -n "$work" ] || work=$(mktemp -d "${TMPDIR:-/tmp}/edmd3d.XXXXXX")
-    for ((r = 1; r <= repeat; r++)); do run_gran; done
-fi
+[ -n "$work" ] || work=$(mktemp -d "${TMPDIR:-/tmp}/edmd3d.XXXXXX")
+for ((r = 1; r <= repeat; r++)); do
+    [ -z "$edmd_dir" ] || run_edmd_once "$r"
+    [ -z "$gran_bin" ] || run_gran
+done

@@ -127,7 +127,7 @@ fn elastic_collisions_have_the_3d_kernel() {
     // <phi>/pi of the elastic 3D gas (theory: Maxwellian pairs weighted by |g . s|):
     // per-collision sd about 0.2 pi, SE 0.0007 pi; 4 SE.
     let phi = rec.phi.iter().sum::<f64>() / k / std::f64::consts::PI;
-    let want = 0.56068;
+    let want = gran_node::theory::Dim::Three.phi_mean_elastic_over_pi();
     assert!((phi - want).abs() < 0.0028, "<phi>/pi {phi} vs {want}");
     eprintln!("3D elastic: <b^2> = {b2:.4}, <phi>/pi = {phi:.4} (theory {want:.4})");
 }
@@ -149,4 +149,29 @@ fn collapse_is_diagnosed_in_3d_and_the_tc_model_prevents_it() {
         c.tau,
         report.tc_fraction()
     );
+}
+
+/// Per run of a homogeneous cooling scene: zeta from the slope of ln T over tau in
+/// [5, tau_max] (the transient of a2 is over by tau = 5) and the mean a2 there.
+pub fn hcs_zeta_a2(snaps: &[[f64; 7]]) -> (f64, f64) {
+    let hcs: Vec<_> = snaps.iter().filter(|s| s[0] >= 5.0).collect();
+    let tau: Vec<f64> = hcs.iter().map(|s| s[0]).collect();
+    let ln_t: Vec<f64> = hcs.iter().map(|s| s[3].ln()).collect();
+    let zeta = -0.5 * crate::util::slope(&tau, &ln_t);
+    (zeta, hcs.iter().map(|s| s[4]).sum::<f64>() / hcs.len() as f64)
+}
+
+#[test]
+#[ignore]
+fn print_3d_hcs() {
+    let sc = scene("3d-small-hcs");
+    let (mut z, mut a) = (vec![], vec![]);
+    for k in 0..sc.runs {
+        let (rec, report) = run3(sc.md_params(k));
+        assert_eq!(report.outcome, Outcome::Completed);
+        let (zeta, a2) = hcs_zeta_a2(&rec.snaps);
+        z.push(zeta);
+        a.push(a2);
+    }
+    eprintln!("MD 3D HCS: zeta {:?} a2 {:?}", mean_se(&z), mean_se(&a));
 }

@@ -55,6 +55,24 @@ fn config_particles_give_box_side() {
 }
 
 #[test]
+fn config_3d_geometry_uses_the_sphere_mean_free_path() {
+    let text = BASE
+        .replace("density = 0.05", "dimension = 3\ndensity = 0.2")
+        .replace("box_mfp = 80.0", "box_mfp = 10.0");
+    let scene = parse(&text).unwrap();
+    assert_eq!(scene.dimension, Dimension::Three);
+    let lambda = 1.0 / (SQRT_2 * std::f64::consts::PI * 0.2);
+    assert!((scene.box_side - 10.0 * lambda).abs() < 1e-12);
+    // N = n L^3 = 0.2 * 11.254^3 = 285.1.
+    assert_eq!(scene.particles, 285);
+    let by_count = text.replace("box_mfp = 10.0", "particles = 1000");
+    let scene = parse(&by_count).unwrap();
+    assert!((scene.box_side - (1000.0f64 / 0.2).cbrt()).abs() < 1e-12);
+    assert!((scene.md_params(0).density_in(3) - 0.2).abs() < 1e-12);
+    assert_eq!(parse(BASE).unwrap().dimension, Dimension::Two);
+}
+
+#[test]
 fn config_md_knobs() {
     let text = format!("{BASE}[md]\ncell_size = 2.5\ntc = 1e-5\ncollapse_collisions = 50\n");
     let knobs = parse(&text).unwrap().md;

@@ -254,7 +254,9 @@ pub fn low_density_rate(d: usize) -> f64 {
 
 /// Default cell side in `d` dimensions at number density `density`: for disks about
 /// 0.3 disks per cell on average (2.45 sigma at n = 0.05, 4.9 sigma at n = 0.0125);
-/// for spheres about SPHERES_PER_CELL a cell; never below one diameter.
+/// for spheres [`SPHERES_PER_CELL`] a cell (1.39 sigma at n = 0.075, 2.2 sigma at
+/// n = 0.0187: measured fastest, 0.16-0.29 a cell beat 0.5 by 1.3-1.5x); never below
+/// one diameter.
 pub fn auto_cell_size(d: usize, density: f64) -> f64 {
     if d == 2 {
         (0.3 / density).sqrt().max(1.0)
@@ -264,4 +266,4 @@ pub fn auto_cell_size(d: usize, density: f64) -> f64 {
 }
 
 /// Mean spheres per cell of the default 3D grid.
-pub const SPHERES_PER_CELL: f64 = 0.5;
+pub const SPHERES_PER_CELL: f64 = 0.2;
