@@ -9,6 +9,7 @@ mod bus_faults;
 mod cli;
 mod config_files;
 mod docs;
+mod dsmc3d;
 mod dsmc_physics;
 mod engine_contract;
 mod engine_faults;

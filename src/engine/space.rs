@@ -2,7 +2,7 @@
 //!
 //! Owns: [`Vector`], implemented for glam's `DVec2` (disks) and `DVec3` (spheres), and
 //! the counts that follow from the dimension (a 3^d block of neighbour cells, the 3^(d-1)
-//! cells of a block's face). Everything else in the core is written once over it.
+//! cells of a block's face, the d fixed-point coordinates of a DSMC position). Everything else in the core is written once over it.
 
 use glam::{DVec2, DVec3};
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, MulAssign, Sub, SubAssign};
@@ -66,16 +66,20 @@ pub trait Cells {
     type Block: CellList;
     /// 3^(D-1) cell indices.
     type Face: CellList;
+    /// D fixed-point coordinates (a DSMC position in units of L / 2^32).
+    type Fixed: CellList + PartialEq + std::fmt::Debug + Send + Sync;
 }
 
 impl Cells for DVec2 {
     type Block = [u32; 9];
     type Face = [u32; 3];
+    type Fixed = [u32; 2];
 }
 
 impl Cells for DVec3 {
     type Block = [u32; 27];
     type Face = [u32; 9];
+    type Fixed = [u32; 3];
 }
 
 impl Vector for DVec2 {

@@ -1,42 +1,51 @@
-//! Bird's DSMC for the inelastic Boltzmann equation of smooth hard disks.
+//! Bird's DSMC for the inelastic Boltzmann equation of smooth hard disks (2D) and
+//! spheres (3D), written once over the dimension's vector type ([`Vector`]):
+//! [`Dsmc`] = `DsmcCore<DVec2>`, [`Dsmc3`] = `DsmcCore<DVec3>`.
 //!
-//! Owns: the time-stepping loop (stream and sort, collide per cell in parallel,
-//! rescale), the exact scaling for the cooling, the warm-up, snapshots and collision
-//! reports through [`Observer`], and the guards for where DSMC fails ([`guards`]).
+//! Owns: the time-stepping loop (stream and sort, collide per cell in parallel
+//! (`pass`), rescale), the exact scaling for the cooling, the warm-up, snapshots and
+//! collision reports through [`Observer`], and the guards for where DSMC fails
+//! ([`guards`]). What changes with the dimension is in `dim` ([`Dimension`]).
 //!
-//! - **Units.** sigma = 1, m = 1, T(0) = 1. A simulated particle stands for
-//!   F_N = n L^2 / N_sim real disks; the collision cross-section of a disk is 2 sigma.
+//! - **Units.** sigma = 1, m = 1, T(0) = 1 (kinetic energy d/2 per particle). A
+//!   simulated particle stands for F_N = n L^d / N_sim real ones; the collision
+//!   cross-section is 2 sigma for a disk, pi sigma^2 for a sphere.
 //! - **Scaling.** Velocities are kept at a scaled temperature of 1: after each step the
 //!   energy the collisions removed (known exactly) gives the factor that brings T back
 //!   to 1, applied in the next streaming pass; the real velocity scale accumulates it.
-//!   The Boltzmann equation of hard disks is invariant under v -> c v, t -> t / c, so
-//!   this is exact, and g_max stays stationary in scaled units.
+//!   The Boltzmann equation of hard disks or spheres is invariant under v -> c v,
+//!   t -> t / c, so this is exact, and g_max stays stationary in scaled units.
 //! - **Time.** dt is `knobs.dt` mean free times at the current temperature; real time
 //!   accumulates dt / (velocity scale). tau counts binary collisions / N_sim, as in MD.
 //!   Snapshots fall at the first step end at or after tau = k * snapshot_every (their
 //!   exact tau is reported).
 //! - **Determinism.** Each chunk of cells draws from its own stream, seeded by the run
 //!   seed, the step and the chunk; chunk results are combined in chunk order. Output
-//!   depends on the seed only, not on the number of threads.
+//!   depends on the seed only, not on the number of threads. For d = 2 the generic code
+//!   does the float operations and random draws of the 2D-only engine it replaced, in
+//!   the same order (a test pins its output bit for bit).
 
 mod collide;
+mod dim;
 pub mod guards;
 mod params;
+mod pass;
 mod state;
 
+pub use dim::Dimension;
 pub use guards::Warning;
 pub use params::{DsmcKnobs, DsmcParams, Model};
 
-use super::{CollisionRecord, Control, Observer, Snapshot};
-use collide::{Chunk, ChunkOut, StepConst};
-use glam::DVec2;
+use super::{CollisionRecord, Control, Observer, Snapshot, Vector};
+use glam::{DVec2, DVec3};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 use state::State;
 
-/// Cells handled by one parallel task (fixed, so results do not depend on threads).
-const CHUNK_CELLS: usize = 64;
+/// DSMC of hard disks (2D).
+pub type Dsmc = DsmcCore<DVec2>;
+/// DSMC of hard spheres (3D).
+pub type Dsmc3 = DsmcCore<DVec3>;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,14 +81,17 @@ pub struct DsmcReport {
     pub warnings: Vec<guards::Warning>,
 }
 
-/// One DSMC run.
-pub struct Dsmc {
+/// One DSMC run in the dimension of `V` (`DVec2` disks, `DVec3` spheres).
+pub struct DsmcCore<V: Vector> {
     p: DsmcParams,
+    dim: Dimension,
     model: (Model, String),
-    st: State,
+    st: State<V>,
     gmax: Vec<f64>,
     carry: Vec<f64>,
     n: f64,
+    /// Scaled kinetic energy at scaled T = 1, N d / 2.
+    e1: f64,
     /// Real velocity = vscale * scaled velocity.
     vscale: f64,
     /// Factor still to apply to the scaled velocities.
@@ -92,29 +104,37 @@ pub struct Dsmc {
     guards: guards::Guards,
 }
 
-impl Dsmc {
+/// Uniform fixed-point positions (units of L / 2^32), axis by axis per particle.
+fn uniform_positions<V: Vector>(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<V::Fixed> {
+    (0..n)
+        .map(|_| {
+            let mut x = V::Fixed::default();
+            for c in x.as_mut() {
+                *c = (rng.next_u64() >> 32) as u32;
+            }
+            x
+        })
+        .collect()
+}
+
+impl<V: Vector> DsmcCore<V> {
     /// A run from a random start: uniform positions, Maxwellian velocities at T = 1.
     pub fn new(p: DsmcParams) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(p.seed);
         let n = p.knobs.particles;
-        // Uniform fixed-point positions (units of L / 2^32).
-        let pos: Vec<(u32, u32)> = (0..n)
-            .map(|_| ((rng.next_u64() >> 32) as u32, (rng.next_u64() >> 32) as u32))
-            .collect();
-        let vel = super::maxwellian(&mut rng, n);
+        let pos = uniform_positions::<V>(&mut rng, n);
+        let vel = super::maxwellian::<V>(&mut rng, n);
         Self::from_state(p, &pos, &vel)
     }
 
-    /// A run from uniform random positions and the given velocities (scaled to kinetic
-    /// energy 1 per particle; their number sets N).
-    pub fn with_velocities(p: DsmcParams, vel: &[DVec2]) -> Self {
+    /// A run from uniform random positions and the given velocities (scaled to T = 1,
+    /// kinetic energy d/2 per particle; their number sets N).
+    pub fn with_velocities(p: DsmcParams, vel: &[V]) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(p.seed);
-        let pos: Vec<(u32, u32)> = vel
-            .iter()
-            .map(|_| ((rng.next_u64() >> 32) as u32, (rng.next_u64() >> 32) as u32))
-            .collect();
+        let pos = uniform_positions::<V>(&mut rng, vel.len());
         let e: f64 = vel.iter().map(|v| 0.5 * v.length_squared()).sum::<f64>() / vel.len() as f64;
-        let vel: Vec<DVec2> = vel.iter().map(|v| *v / e.sqrt()).collect();
+        let t = e / half_d::<V>();
+        let vel: Vec<V> = vel.iter().map(|v| *v / t.sqrt()).collect();
         let p = DsmcParams {
             knobs: DsmcKnobs {
                 particles: vel.len(),
@@ -125,24 +145,26 @@ impl Dsmc {
         Self::from_state(p, &pos, &vel)
     }
 
-    fn from_state(p: DsmcParams, pos: &[(u32, u32)], vel: &[DVec2]) -> Self {
+    fn from_state(p: DsmcParams, pos: &[V::Fixed], vel: &[V]) -> Self {
         let n = pos.len();
-        let l = p.box_side;
-        let model = p.model();
+        let dim = Dimension::of::<V>();
+        let model = p.model_in(dim);
         let side = match model.0 {
-            Model::Spatial => p.cells_per_side(),
+            Model::Spatial => p.cells_per_side_in(dim),
             _ => 1,
         };
-        let st = State::new(pos, vel, side, l);
-        let cells = side * side;
+        let st = State::new(pos, vel, side, p.box_side);
+        let cells = st.cells.count();
         Self {
-            guards: guards::Guards::new(&p, side),
+            guards: guards::Guards::new(&p, dim, side),
             p,
+            dim,
             model,
             st,
             gmax: vec![6.0; cells],
             carry: vec![0.0; cells],
             n: n as f64,
+            e1: n as f64 * half_d::<V>(),
             vscale: 1.0,
             pending: 1.0,
             time: 0.0,
@@ -158,9 +180,14 @@ impl Dsmc {
         &self.model
     }
 
+    /// The dimension of the run.
+    pub fn dimension(&self) -> Dimension {
+        self.dim
+    }
+
     /// Scaled time step: `knobs.dt` mean free times at scaled T = 1.
     fn dt(&self) -> f64 {
-        self.p.knobs.dt / (2.0 * self.p.density * std::f64::consts::PI.sqrt())
+        self.p.knobs.dt / self.dim.nu(self.p.density)
     }
 
     /// Tau now: collisions since the switch (or, in the warm-up, relative to the planned
@@ -173,7 +200,7 @@ impl Dsmc {
     }
 
     /// Runs to `tau_max` (or until the observer stops it).
-    pub fn run(&mut self, obs: &mut impl Observer) -> DsmcReport {
+    pub fn run(&mut self, obs: &mut impl Observer<V>) -> DsmcReport {
         let every = self.p.snapshot_every;
         let mut next = -(self.p.warmup_tau / every).round() as i64;
         let end = (self.p.tau_max / every).round() as i64;
@@ -191,7 +218,7 @@ impl Dsmc {
         }
     }
 
-    fn step(&mut self, obs: &mut impl Observer) {
+    fn step(&mut self, obs: &mut impl Observer<V>) {
         let dt = self.dt();
         let alpha = if self.switch.is_some() {
             self.p.restitution
@@ -217,7 +244,7 @@ impl Dsmc {
         self.steps += 1;
         // Scaled T was 1 at the step start: rescale back to 1 while sorting (or at once,
         // for the homogeneous model).
-        let t_s = 1.0 - loss / self.n;
+        let t_s = 1.0 - loss / self.e1;
         let f = 1.0 / t_s.sqrt();
         self.vscale *= t_s.sqrt();
         if spatial {
@@ -230,67 +257,24 @@ impl Dsmc {
         }
     }
 
-    /// Collides every cell and (spatial model) streams each chunk's particles right
-    /// after, while they are in cache, counting them into their new cells. Chunks are
-    /// grouped into one consecutive block per thread; the blocks return their chunks'
-    /// results in order, their per-cell counts and their particle ranges.
-    fn collide_and_stream(&mut self, dt: f64, alpha: f64, record: bool) -> Pass {
-        let cells_n = self.gmax.len();
-        let area = (self.p.box_side / self.st.cells.side as f64).powi(2);
-        let f_n = self.p.density * self.p.box_side * self.p.box_side / self.n;
-        let coef = 0.5 * f_n * 2.0 * dt / area;
-        let (seed, step) = (self.p.seed, self.steps);
-        let spatial = self.model.0 == Model::Spatial;
-        let units = dt * self.st.cells.units();
-        let grid = &self.st.cells;
-        let chunks = chunks(&mut self.st.p, &grid.start, &mut self.gmax, &mut self.carry);
-        let blocks = rayon::current_num_threads()
-            .clamp(1, 64)
-            .min(chunks.len().max(1));
-        let per = chunks.len().div_ceil(blocks).max(1);
-        let mut groups: Vec<Vec<(usize, Chunk<'_>)>> = Vec::new();
-        for (k, c) in chunks.into_iter().enumerate() {
-            if k % per == 0 {
-                groups.push(Vec::with_capacity(per));
-            }
-            if let Some(g) = groups.last_mut() {
-                g.push((k, c));
-            }
-        }
-        let done: Vec<Block> = groups
-            .into_par_iter()
-            .map(|group| {
-                let mut h = if spatial { vec![0u32; cells_n] } else { vec![] };
-                let mut outs = Vec::with_capacity(group.len());
-                let first = group.first().map_or(0, |(_, c)| c.offset);
-                let mut end = first;
-                for (k, mut c) in group {
-                    let s = StepConst {
-                        coef,
-                        alpha,
-                        seed: mix(seed, step, k as u64),
-                        record,
-                    };
-                    outs.push(collide::collide(&mut c, s));
-                    if spatial {
-                        state::stream_block(c.p, &mut h, units, grid);
-                    }
-                    end = c.offset + c.p.len();
-                }
-                (outs, h, (first, end))
-            })
-            .collect();
-        let mut outs = Vec::with_capacity(cells_n.div_ceil(CHUNK_CELLS));
-        let (mut counts, mut ranges) = (Vec::new(), Vec::new());
-        for (o, h, r) in done {
-            outs.extend(o);
-            counts.push(h);
-            ranges.push(r);
-        }
-        (outs, counts, ranges)
+    /// Collides every cell and (spatial model) streams every particle ([`pass::run`]).
+    fn collide_and_stream(&mut self, dt: f64, alpha: f64, record: bool) -> pass::Pass<V> {
+        let volume = (self.p.box_side / self.st.cells.side as f64).powi(V::D as i32);
+        let f_n = self.dim.times_power(self.p.density, self.p.box_side) / self.n;
+        let k = pass::PassConst {
+            coef: 0.5 * f_n * self.dim.cross_section() * dt / volume,
+            alpha,
+            seed: self.p.seed,
+            step: self.steps,
+            record,
+            spatial: self.model.0 == Model::Spatial,
+            units: dt * self.st.cells.units(),
+        };
+        pass::run(&mut self.st, &mut self.gmax, &mut self.carry, k)
     }
 
-    fn record(&self, h: &collide::Hit, time: f64, alpha: f64) -> CollisionRecord {
+    fn record(&self, h: &collide::Hit<V>, time: f64, alpha: f64) -> CollisionRecord<V> {
+        // v0 = sqrt(2 T) with scaled T = 2 KE / (d N) = 1.
         let v0s = std::f64::consts::SQRT_2;
         CollisionRecord {
             i: h.i,
@@ -305,10 +289,10 @@ impl Dsmc {
         }
     }
 
-    fn snapshot(&mut self, index: i64, obs: &mut impl Observer) -> Control {
+    fn snapshot(&mut self, index: i64, obs: &mut impl Observer<V>) -> Control {
         // Renormalise the stored velocities to scaled T = 1 exactly (this also removes
         // the roundoff drift of the per-step bookkeeping); the real scale absorbs it.
-        let t_stored = 0.5 * self.st.sum_v2() / self.n;
+        let t_stored = 0.5 * self.st.sum_v2() / self.n / half_d::<V>();
         self.st.scale_velocities(1.0 / t_stored.sqrt());
         self.vscale *= self.pending * t_stored.sqrt();
         self.pending = 1.0;
@@ -331,7 +315,7 @@ impl Dsmc {
     }
 
     fn report(&self, outcome: Outcome) -> DsmcReport {
-        let t_s = 0.5 * self.st.sum_v2() / self.n * self.pending * self.pending;
+        let t_s = 0.5 * self.st.sum_v2() / self.n / half_d::<V>() * self.pending * self.pending;
         DsmcReport {
             outcome,
             model: self.model.clone(),
@@ -347,51 +331,15 @@ impl Dsmc {
     }
 
     /// Total real momentum (conserved to roundoff).
-    pub fn momentum(&self) -> DVec2 {
+    pub fn momentum(&self) -> V {
         self.st.momentum() * self.vscale * self.pending
     }
 }
 
-/// What one collision pass returns: the chunks' results in order, and the per-block
-/// cell counts and particle ranges of the sort that follows.
-type Pass = (Vec<ChunkOut>, Vec<Vec<u32>>, Vec<(usize, usize)>);
-
-/// One block's results: its chunks' outputs, its per-cell counts, its particle range.
-type Block = (Vec<ChunkOut>, Vec<u32>, (usize, usize));
-
-/// The chunks of cells, each with its particle range, in order.
-fn chunks<'a>(
-    p: &'a mut [state::P],
-    start: &[u32],
-    gmax: &'a mut [f64],
-    carry: &'a mut [f64],
-) -> Vec<Chunk<'a>> {
-    let cells = gmax.len();
-    let (mut p, mut gmax, mut carry) = (p, gmax, carry);
-    let mut out = Vec::with_capacity(cells.div_ceil(CHUNK_CELLS));
-    for c0 in (0..cells).step_by(CHUNK_CELLS) {
-        let c1 = (c0 + CHUNK_CELLS).min(cells);
-        let a = start[c0] as usize;
-        let (p0, p1) = std::mem::take(&mut p).split_at_mut(start[c1] as usize - a);
-        let (g0, g1) = std::mem::take(&mut gmax).split_at_mut(c1 - c0);
-        let (k0, k1) = std::mem::take(&mut carry).split_at_mut(c1 - c0);
-        (p, gmax, carry) = (p1, g1, k1);
-        out.push(Chunk {
-            p: p0,
-            offset: a,
-            start: start[c0..=c1].iter().map(|&s| s as usize - a).collect(),
-            gmax: g0,
-            carry: k0,
-        });
-    }
-    out
-}
-
-/// The seed of chunk `k` at step `step`.
-fn mix(seed: u64, step: u64, k: u64) -> u64 {
-    crate::engine::splitmix64(
-        seed ^ crate::engine::splitmix64(step.wrapping_mul(0x9E37_79B9) ^ (k << 40)),
-    )
+/// d / 2: kinetic energy per particle at T = 1 (exactly 1 in 2D).
+#[inline]
+fn half_d<V: Vector>() -> f64 {
+    V::D as f64 / 2.0
 }
 
 #[cfg(test)]

@@ -1,18 +1,20 @@
-//! The particles of a DSMC run, kept ordered by cell.
+//! The particles of a DSMC run, kept ordered by cell, in 2 or 3 dimensions.
 //!
 //! Owns: the particle records, free streaming with periodic wrap, and the counting sort
 //! that keeps the particles ordered by cell every step (so that a cell's particles are
-//! one contiguous range: random access is what makes DSMC slow).
+//! one contiguous range: random access is what makes DSMC slow). The grid is `side`^d
+//! square (2D) or cubic (3D) cells, numbered with axis 0 fastest.
 //!
-//! Unlike the MD engine's structure of arrays, a DSMC particle is one 32-byte record
-//! (position in 32-bit fixed point, which only picks cells and wraps by overflow;
-//! scaled velocity as f64; id; last partner):
-//! the sort moves every particle every step, and one record per particle is one write
-//! stream instead of six (measured: the sort took about 30 ns per particle with six
-//! arrays). With the sort's second buffer that is 64 bytes per particle.
+//! Unlike the MD engine's structure of arrays, a DSMC particle is one record (position in
+//! 32-bit fixed point, which only picks cells and wraps by overflow; scaled velocity as
+//! f64; id; last partner): 32 bytes for a disk, 48 for a sphere. The sort moves every
+//! particle every step, and one record per particle is one write stream instead of six
+//! (measured in 2D: the sort took about 30 ns per particle with six arrays). With the
+//! sort's second buffer that is 64 (2D) or 96 (3D) bytes per particle.
 
-use glam::DVec2;
+use crate::engine::Vector;
 use rayon::prelude::*;
+use std::marker::PhantomData;
 
 /// No partner yet.
 pub const NO_PARTNER: u32 = u32::MAX;
@@ -20,53 +22,56 @@ pub const NO_PARTNER: u32 = u32::MAX;
 /// One simulated particle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C)]
-pub struct P {
+pub struct P<V: Vector> {
     /// Scaled velocity.
-    pub v: DVec2,
-    /// Position x in units of L / 2^32 (fixed point: the periodic wrap is integer
-    /// overflow, exact and branch-free).
-    pub x: u32,
-    /// Position y, likewise.
-    pub y: u32,
+    pub v: V,
+    /// Position in units of L / 2^32, one u32 per axis (fixed point: the periodic wrap
+    /// is integer overflow, exact and branch-free).
+    pub x: V::Fixed,
     /// Stable id.
     pub id: u32,
     /// Id of the last collision partner (NO_PARTNER before the first).
     pub last: u32,
 }
 
-/// The cell grid: `side` x `side` square cells over the box.
+/// The cell grid: `side`^d square or cubic cells over the box.
 #[derive(Debug, Clone)]
-pub struct Cells {
+pub struct Cells<V> {
     /// Cells per box side.
     pub side: usize,
     /// Box side L.
     pub box_side: f64,
     /// First particle of cell c is `start[c]`; the last cell ends at `start[cells]`.
     pub start: Vec<u32>,
+    dim: PhantomData<V>,
 }
 
-impl Cells {
-    /// A grid of `side` x `side` cells.
+impl<V: Vector> Cells<V> {
+    /// A grid of `side`^d cells.
     pub fn new(side: usize, box_side: f64) -> Self {
         Self {
             side,
             box_side,
-            start: vec![0; side * side + 1],
+            start: vec![0; side.pow(V::D as u32) + 1],
+            dim: PhantomData,
         }
     }
 
     /// Number of cells.
     pub fn count(&self) -> usize {
-        self.side * self.side
+        self.side.pow(V::D as u32)
     }
 
-    /// Cell of a fixed-point position.
+    /// Cell of a fixed-point position: sum over axes of c_a side^a.
     #[inline]
-    pub fn of(&self, x: u32, y: u32) -> usize {
+    pub fn of(&self, x: &V::Fixed) -> usize {
         let s = self.side as u64;
-        let cx = (u64::from(x) * s) >> 32;
-        let cy = (u64::from(y) * s) >> 32;
-        (cy * s + cx) as usize
+        let x = x.as_ref();
+        let mut c = 0;
+        for a in (0..V::D).rev() {
+            c = c * s + ((u64::from(x[a]) * s) >> 32);
+        }
+        c as usize
     }
 
     /// Fixed-point units per sigma.
@@ -77,26 +82,25 @@ impl Cells {
 
 /// Particles, their sort buffer and the cell grid.
 #[derive(Debug, Clone)]
-pub struct State {
+pub struct State<V: Vector> {
     /// The particles, ordered by cell.
-    pub p: Vec<P>,
-    spare: Vec<P>,
+    pub p: Vec<P<V>>,
+    spare: Vec<P<V>>,
     /// The grid.
-    pub cells: Cells,
+    pub cells: Cells<V>,
 }
 
-impl State {
+impl<V: Vector> State<V> {
     /// Particles at fixed-point positions `pos` with scaled velocities `vel` (ids
-    /// 0..n), on `side`^2 cells.
-    pub fn new(pos: &[(u32, u32)], vel: &[DVec2], side: usize, box_side: f64) -> Self {
-        let p: Vec<P> = pos
+    /// 0..n), on `side`^d cells.
+    pub fn new(pos: &[V::Fixed], vel: &[V], side: usize, box_side: f64) -> Self {
+        let p: Vec<P<V>> = pos
             .iter()
             .zip(vel)
             .enumerate()
-            .map(|(k, (&(x, y), &v))| P {
+            .map(|(k, (&x, &v))| P {
                 v,
                 x,
-                y,
                 id: k as u32,
                 last: NO_PARTNER,
             })
@@ -158,7 +162,7 @@ impl State {
             .for_each(|(next, &(a, e))| {
                 for &q in &src[a..e] {
                     let q = P { v: q.v * f, ..q };
-                    let c = grid.of(q.x, q.y);
+                    let c = grid.of(&q.x);
                     let to = next[c] as usize;
                     next[c] += 1;
                     // SAFETY: `to` < n, and every destination index is handed out exactly
@@ -180,19 +184,20 @@ impl State {
     }
 
     /// Total scaled momentum.
-    pub fn momentum(&self) -> DVec2 {
+    pub fn momentum(&self) -> V {
         self.p.iter().map(|q| q.v).sum()
     }
 
     /// Positions and scaled velocities indexed by particle id.
-    pub fn by_id(&self) -> (Vec<DVec2>, Vec<DVec2>) {
+    pub fn by_id(&self) -> (Vec<V>, Vec<V>) {
         let n = self.p.len();
-        let mut pos = vec![DVec2::ZERO; n];
-        let mut vel = vec![DVec2::ZERO; n];
+        let mut pos = vec![V::ZERO; n];
+        let mut vel = vec![V::ZERO; n];
         let u = 1.0 / self.cells.units();
         for q in &self.p {
             let i = q.id as usize;
-            pos[i] = DVec2::new(f64::from(q.x) * u, f64::from(q.y) * u);
+            let x = q.x.as_ref();
+            pos[i] = V::from_fn(|a| f64::from(x[a]) * u);
             vel[i] = q.v;
         }
         (pos, vel)
@@ -202,27 +207,28 @@ impl State {
 /// Moves a block of particles by `v * step` (`step` = dt in fixed-point units per
 /// sigma) and counts them into their new cells.
 #[inline]
-pub fn stream_block(ps: &mut [P], h: &mut [u32], step: f64, grid: &Cells) {
+pub fn stream_block<V: Vector>(ps: &mut [P<V>], h: &mut [u32], step: f64, grid: &Cells<V>) {
     for q in ps.iter_mut() {
-        // Truncation to u32 is the periodic wrap (modulo 2^32 = one box).
-        q.x = q.x.wrapping_add((q.v.x * step) as i64 as u32);
-        q.y = q.y.wrapping_add((q.v.y * step) as i64 as u32);
-        h[grid.of(q.x, q.y)] += 1;
+        for (a, x) in q.x.as_mut().iter_mut().enumerate() {
+            // Truncation to u32 is the periodic wrap (modulo 2^32 = one box).
+            *x = x.wrapping_add((q.v[a] * step) as i64 as u32);
+        }
+        h[grid.of(&q.x)] += 1;
     }
 }
 
 /// The scatter's destination (each index written by one block only).
-struct Dst(*mut P);
+struct Dst<V: Vector>(*mut P<V>);
 
 // SAFETY: the scatter writes disjoint indices from different threads and never reads.
-unsafe impl Sync for Dst {}
-unsafe impl Send for Dst {}
+unsafe impl<V: Vector> Sync for Dst<V> {}
+unsafe impl<V: Vector> Send for Dst<V> {}
 
-impl Dst {
+impl<V: Vector> Dst<V> {
     /// # Safety
     /// `k` must be in bounds and written by no other thread.
     #[inline]
-    unsafe fn put(&self, k: usize, v: P) {
+    unsafe fn put(&self, k: usize, v: P<V>) {
         unsafe { *self.0.add(k) = v };
     }
 }
@@ -230,36 +236,55 @@ impl Dst {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::{DVec2, DVec3};
 
-    #[test]
-    fn sorting_keeps_every_particle_and_orders_them_by_cell() {
+    /// 1000 particles on `side`^d cells of a box of 100, streamed by 3 time units.
+    fn sorts<V: Vector>(side: usize) {
         let u = 4_294_967_296.0 / 100.0;
-        let pos: Vec<(u32, u32)> = (0..1000)
+        let mul = [37, 91, 53];
+        let pos: Vec<V::Fixed> = (0..1000)
             .map(|k| {
-                (
-                    ((k * 37 % 100) as f64 * u) as u32,
-                    ((k * 91 % 100) as f64 * u) as u32,
-                )
+                let mut x = V::Fixed::default();
+                for (a, c) in x.as_mut().iter_mut().enumerate() {
+                    *c = ((k * mul[a] % 100) as f64 * u) as u32;
+                }
+                x
             })
             .collect();
-        let vel: Vec<DVec2> = (0..1000)
-            .map(|k| DVec2::new((k % 7) as f64 - 3.0, (k % 5) as f64 - 2.0))
+        let vel: Vec<V> = (0..1000)
+            .map(|k| V::from_fn(|a| (k % (7 - 2 * a)) as f64 - 2.0))
             .collect();
-        let mut s = State::new(&pos, &vel, 10, 100.0);
+        let mut s = State::new(&pos, &vel, side, 100.0);
         s.stream_and_sort(3.0, 1.0);
         let mut ids: Vec<u32> = s.p.iter().map(|q| q.id).collect();
         ids.sort_unstable();
         assert_eq!(ids, (0..1000).collect::<Vec<u32>>());
-        for c in 0..100 {
+        assert_eq!(s.cells.count(), side.pow(V::D as u32));
+        for c in 0..s.cells.count() {
             for k in s.cells.start[c]..s.cells.start[c + 1] {
                 let q = s.p[k as usize];
-                assert_eq!(s.cells.of(q.x, q.y), c);
+                assert_eq!(s.cells.of(&q.x), c);
             }
         }
         let (pos, _) = s.by_id();
-        assert!(
-            pos.iter()
-                .all(|p| (0.0..100.0).contains(&p.x) && (0.0..100.0).contains(&p.y))
-        );
+        for p in &pos {
+            assert!(p.as_slice().iter().all(|x| (0.0..100.0).contains(x)));
+        }
+    }
+
+    #[test]
+    fn sorting_keeps_every_particle_and_orders_them_by_cell() {
+        sorts::<DVec2>(10);
+        sorts::<DVec3>(6);
+    }
+
+    #[test]
+    fn the_cell_index_runs_axis_0_fastest() {
+        let c = Cells::<DVec3>::new(4, 1.0);
+        let q = 1u32 << 30; // a quarter of the box: cell 1 on that axis
+        assert_eq!(c.of(&[q, 0, 0]), 1);
+        assert_eq!(c.of(&[0, q, 0]), 4);
+        assert_eq!(c.of(&[0, 0, 3 * q]), 48);
+        assert_eq!(Cells::<DVec2>::new(4, 1.0).of(&[q, 2 * q]), 9);
     }
 }
