@@ -7,7 +7,9 @@
 use crate::util::{mean_se, repo};
 use glam::DVec3;
 use gran_node::config;
+use gran_node::engine::dsmc::{Dsmc3, Model};
 use gran_node::engine::md::{Md3, MdParams, Outcome, RunReport};
+use gran_node::theory::Dim;
 use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot};
 
 /// What the 3D tests keep of a run.
@@ -127,7 +129,7 @@ fn elastic_collisions_have_the_3d_kernel() {
     // <phi>/pi of the elastic 3D gas (theory: Maxwellian pairs weighted by |g . s|):
     // per-collision sd about 0.2 pi, SE 0.0007 pi; 4 SE.
     let phi = rec.phi.iter().sum::<f64>() / k / std::f64::consts::PI;
-    let want = gran_node::theory::Dim::Three.phi_mean_elastic_over_pi();
+    let want = Dim::Three.phi_mean_elastic_over_pi();
     assert!((phi - want).abs() < 0.0028, "<phi>/pi {phi} vs {want}");
     eprintln!("3D elastic: <b^2> = {b2:.4}, <phi>/pi = {phi:.4} (theory {want:.4})");
 }
@@ -162,16 +164,53 @@ pub fn hcs_zeta_a2(snaps: &[[f64; 7]]) -> (f64, f64) {
 }
 
 #[test]
-#[ignore]
-fn print_3d_hcs() {
+fn md_and_dsmc_cool_alike_below_l_c_and_near_the_sonine_values() {
+    // L = 10 lambda_H < L_c = 25.3 lambda_H: the HCS is stable. MD at n = 0.05 (4556
+    // spheres) and DSMC's homogeneous Boltzmann solution of the same scene, 10 runs each.
     let sc = scene("3d-small-hcs");
-    let (mut z, mut a) = (vec![], vec![]);
+    let dsmc_scene = sc.clone().with_engine(config::EngineKind::Dsmc);
+    let (mut md, mut bz) = ((vec![], vec![]), (vec![], vec![]));
     for k in 0..sc.runs {
         let (rec, report) = run3(sc.md_params(k));
         assert_eq!(report.outcome, Outcome::Completed);
-        let (zeta, a2) = hcs_zeta_a2(&rec.snaps);
-        z.push(zeta);
-        a.push(a2);
+        let (z, a) = hcs_zeta_a2(&rec.snaps);
+        (md.0.push(z), md.1.push(a));
+        let mut rec = Rec3::default();
+        let mut dsmc = Dsmc3::new(dsmc_scene.dsmc_params(k));
+        assert_eq!(dsmc.model().0, Model::Homogeneous, "{}", dsmc.model().1);
+        dsmc.run(&mut rec);
+        let (z, a) = hcs_zeta_a2(&rec.snaps);
+        (bz.0.push(z), bz.1.push(a));
     }
-    eprintln!("MD 3D HCS: zeta {:?} a2 {:?}", mean_se(&z), mean_se(&a));
+    let (zm, zm_se) = mean_se(&md.0);
+    let (zb, zb_se) = mean_se(&bz.0);
+    let (am, am_se) = mean_se(&md.1);
+    let (ab, ab_se) = mean_se(&bz.1);
+    eprintln!(
+        "3D HCS: MD zeta {zm:.6} +- {zm_se:.6}, a2 {am:.5} +- {am_se:.5}; \
+         DSMC zeta {zb:.6} +- {zb_se:.6}, a2 {ab:.5} +- {ab_se:.5}"
+    );
+    // Measured spreads: SE(zeta) about 6e-5 (0.1 %), SE(a2) about 9e-4 over 10 runs.
+    assert!(zm_se < 1.5e-4 && zb_se < 1.5e-4, "zeta SEs {zm_se} {zb_se}");
+    assert!(am_se < 2e-3 && ab_se < 2e-3, "a2 SEs {am_se} {ab_se}");
+    // MD against the Boltzmann equation: within 3 combined SE (zeta per collision and a2
+    // do not see g0 in Enskog's theory; velocity correlations at n = 0.05 are below it).
+    let zs = (zm_se * zm_se + zb_se * zb_se).sqrt();
+    assert!((zm - zb).abs() < 3.0 * zs, "zeta MD {zm} vs DSMC {zb} (SE {zs})");
+    let asd = (am_se * am_se + ab_se * ab_se).sqrt();
+    assert!((am - ab).abs() < 3.0 * asd, "a2 MD {am} vs DSMC {ab} (SE {asd})");
+    // The first Sonine values: zeta per actual collision 0.063103, a2 = -0.01456; the
+    // second Sonine approximation moves them by -0.04 % and -0.0011, so each band is the
+    // statistics (3 SE) plus that truncation.
+    let d = Dim::Three;
+    let a2 = d.a2_vne(0.9);
+    let zeta = d.zeta_eff(0.9, a2);
+    for (z, se) in [(zm, zm_se), (zb, zb_se)] {
+        assert!((z - zeta).abs() < 3.0 * se + 3e-5, "zeta {z} vs first Sonine {zeta}");
+    }
+    for (a, se) in [(am, am_se), (ab, ab_se)] {
+        assert!((a - a2).abs() < 3.0 * se + 1.2e-3, "a2 {a} vs first Sonine {a2}");
+    }
+    // And not the lowest order (1 - alpha^2)/3 = 0.063333, 4 SE or more away.
+    assert!((zm - d.zeta0(0.9)).abs() > 3.0 * zm_se, "MD zeta {zm} is the lowest order");
 }

@@ -6,7 +6,7 @@
 //! density (sigma^-3) and lambda_H = 1 / (sqrt(2) pi n sigma^2). Either way
 //! N = n L^d and L = box_mfp lambda_H.
 
-use std::f64::consts::{PI, SQRT_2};
+use std::f64::consts::SQRT_2;
 
 use super::check::{Checked, Checker, Num};
 use super::{Dimension, MAX_PARTICLES, MIN_BOX_SIDE};
@@ -28,28 +28,12 @@ impl Dimension {
         }
     }
 
-    /// Packing fraction of number density `n`: `pi n / 4` or `pi n / 6`.
-    pub fn packing(self, n: f64) -> f64 {
-        match self {
-            Self::Two => PI * n / 4.0,
-            Self::Three => PI * n / 6.0,
-        }
-    }
-
     /// Largest packing fraction the random sequential start reaches within its budget:
     /// 0.5 for disks (jamming near 0.547), 0.3 for spheres (jamming near 0.384).
     pub fn max_start_packing(self) -> f64 {
         match self {
             Self::Two => 0.5,
             Self::Three => 0.3,
-        }
-    }
-
-    /// Dilute mean free path lambda_H in sigma (sigma = 1).
-    pub fn mean_free_path(self, n: f64) -> f64 {
-        match self {
-            Self::Two => 1.0 / (2.0 * SQRT_2 * n),
-            Self::Three => 1.0 / (SQRT_2 * PI * n),
         }
     }
 
@@ -91,7 +75,7 @@ impl Checker<'_> {
                 self.float(key, v, |n| n > 0.0 && n < SQRT_2, rule)?
             }
         };
-        let (packing, max) = (d.packing(n), d.max_start_packing());
+        let (packing, max) = (d.packing_fraction(n), d.max_start_packing());
         if packing > max {
             let formula = if d == Dimension::Two {
                 "pi n/4"
@@ -101,7 +85,7 @@ impl Checker<'_> {
             let rule = format!(
                 "gives packing fraction {formula} = {packing:.4}, must be <= {max} \
                  (n <= {:.4}): the random start cannot place {} beyond that",
-                max / d.packing(1.0),
+                max / d.packing_fraction(1.0),
                 if d == Dimension::Two {
                     "disks"
                 } else {
@@ -139,7 +123,7 @@ impl Checker<'_> {
     fn box_from_mfp(&self, d: Dimension, n: f64, box_mfp: f64) -> Checked<Geometry> {
         let key = "scene.box_mfp";
         let m = self.number(key, box_mfp, |m| m > 0.0, "> 0")?;
-        let box_side = m * d.mean_free_path(n);
+        let box_side = m * d.lambda_h(n);
         self.min_box_side(key, Num(m), box_side, n)?;
         let count = d.count(n, box_side).round();
         if count > MAX_PARTICLES as f64 {
@@ -172,7 +156,7 @@ impl Checker<'_> {
         self.min_box_side(key, count, box_side, n)?;
         Ok(Geometry {
             box_side,
-            box_mfp: box_side / d.mean_free_path(n),
+            box_mfp: box_side / d.lambda_h(n),
             particles: count,
         })
     }
@@ -198,5 +182,5 @@ impl Checker<'_> {
 /// Dilute hard-disk mean free path lambda_H = 1 / (2 sqrt(2) n sigma), sigma = 1.
 #[cfg(test)]
 pub(super) fn mean_free_path(density: f64) -> f64 {
-    Dimension::Two.mean_free_path(density)
+    Dimension::Two.lambda_h(density)
 }

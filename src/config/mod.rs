@@ -42,23 +42,9 @@ pub const MAX_PARTICLES: usize = 50_000_000;
 /// Smallest box side L, in sigma.
 pub const MIN_BOX_SIDE: f64 = 4.0;
 
-/// The dimension of a scene (`scene.dimension`, default 2): disks or spheres. Its
-/// geometry (close packing, mean free path, packing fraction) is in `geometry.rs`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Dimension {
-    /// Hard disks in a periodic square.
-    #[default]
-    Two = 2,
-    /// Hard spheres in a periodic cube.
-    Three = 3,
-}
-
-impl Dimension {
-    /// 2 or 3.
-    pub fn get(self) -> usize {
-        self as usize
-    }
-}
+/// The dimension of a scene (`scene.dimension`, default 2): disks or spheres; the one
+/// dimension type of the crate. What it means for a scene's box is in `geometry.rs`.
+pub use crate::theory::Dim as Dimension;
 
 /// Relative tolerance of "collision_window is a multiple of snapshot_every".
 pub const MULTIPLE_TOLERANCE: f64 = 1e-9;

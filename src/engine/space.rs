@@ -56,6 +56,18 @@ pub trait Vector:
     fn as_slice(&self) -> &[f64];
 }
 
+impl crate::theory::Dim {
+    /// The dimension of the vector type `V`.
+    #[inline]
+    pub fn of<V: Vector>() -> Self {
+        match V::D {
+            2 => Self::Two,
+            3 => Self::Three,
+            d => panic!("gran-node runs in 2 or 3 dimensions, not {d}"),
+        }
+    }
+}
+
 /// Cell indices of a block of 3^D cells, or of one of its faces (3^(D-1)).
 pub trait CellList: Copy + Default + AsRef<[u32]> + AsMut<[u32]> {}
 impl<const K: usize> CellList for [u32; K] where [u32; K]: Default {}

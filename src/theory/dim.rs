@@ -13,9 +13,10 @@ use std::f64::consts::{PI, SQRT_2};
 ///
 /// Conventions of both (theory.md §0, §10): σ = m = k_B = 1, T = m⟨v²⟩/d with T(0) = 1,
 /// τ = (binary collisions)/N with each collision counted once, number densities in σ⁻ᵈ.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Dim {
-    /// Hard disks, d = 2.
+    /// Hard disks, d = 2 (the default of scenes).
+    #[default]
     Two,
     /// Hard spheres, d = 3.
     Three,

@@ -14,49 +14,13 @@
 //! The 2D numbers are computed exactly as the 2D-only engine did (same operations, same
 //! order), so 2D runs are unchanged bit for bit.
 
-use crate::engine::Vector;
 use crate::theory;
 use std::f64::consts::{PI, SQRT_2};
 
-/// The dimension of a DSMC run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Dimension {
-    /// Smooth hard disks (the paper's system).
-    #[default]
-    Two,
-    /// Smooth hard spheres.
-    Three,
-}
+/// The dimension of a DSMC run: the one dimension type of the crate.
+pub use crate::theory::Dim as Dimension;
 
 impl Dimension {
-    /// The dimension of the vector type `V`.
-    #[inline]
-    pub fn of<V: Vector>() -> Self {
-        match V::D {
-            2 => Self::Two,
-            3 => Self::Three,
-            d => panic!("DSMC runs in 2 or 3 dimensions, not {d}"),
-        }
-    }
-
-    /// `Some` for d = 2 or 3.
-    pub fn from_d(d: usize) -> Option<Self> {
-        match d {
-            2 => Some(Self::Two),
-            3 => Some(Self::Three),
-            _ => None,
-        }
-    }
-
-    /// d.
-    #[inline]
-    pub fn d(self) -> usize {
-        match self {
-            Self::Two => 2,
-            Self::Three => 3,
-        }
-    }
-
     /// The collision cross-section Omega in sigma^(d-1): 2 (disk), pi (sphere).
     #[inline]
     pub fn cross_section(self) -> f64 {

@@ -48,7 +48,7 @@ impl Guards {
     /// The guards of a run of `p` in `dim` on `side`^d cells.
     pub fn new(p: &DsmcParams, dim: Dimension, side: usize) -> Self {
         let cell_side = p.box_side / side as f64;
-        let per_cell = p.knobs.particles as f64 / side.pow(dim.d() as u32) as f64;
+        let per_cell = p.knobs.particles as f64 / side.pow(dim.d()) as f64;
         let patch = dim.root(PATCH_PARTICLES / per_cell).ceil() as usize;
         Self {
             dim,

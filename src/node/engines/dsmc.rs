@@ -6,8 +6,10 @@
 //! report.
 
 use crate::bus::publish;
-use crate::config::{EngineKind, Scene};
-use crate::engine::dsmc::{Dsmc, DsmcReport, Model, Outcome};
+use crate::config::{Dimension, EngineKind, Scene};
+use crate::engine::dsmc::{DsmcCore, DsmcReport, Model, Outcome};
+use crate::engine::{Observer, Vector};
+use glam::{DVec2, DVec3};
 use crate::node::engines::md::{Both, Collector};
 use crate::node::progress;
 use anyhow::Context;
@@ -82,8 +84,24 @@ fn run_one(
     out: Option<&Path>,
     bus: crate::node::engines::args::Bus<'_>,
 ) -> anyhow::Result<()> {
+    match scene.dimension {
+        Dimension::Two => run_in::<DVec2>(scene, k, out, bus),
+        Dimension::Three => anyhow::bail!("3D: pending wire v2 ({})", std::any::type_name::<DVec3>()),
+    }
+}
+
+/// [`run_one`] in `V::D` dimensions.
+fn run_in<V: Vector>(
+    scene: &Scene,
+    k: u32,
+    out: Option<&Path>,
+    bus: crate::node::engines::args::Bus<'_>,
+) -> anyhow::Result<()>
+where
+    publish::Stream: Observer<V>,
+{
     let p = scene.dsmc_params(k);
-    let mut dsmc = Dsmc::new(p);
+    let mut dsmc = DsmcCore::<V>::new(p);
     let (model, why) = dsmc.model().clone();
     eprintln!("{} run {k}: DSMC model {}", scene.name, why);
     let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;

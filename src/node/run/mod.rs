@@ -54,7 +54,8 @@ struct Job {
 
 /// Why each scene gets the model it gets.
 pub fn model_statement(s: &Scene) -> String {
-    let lc = crate::theory::lc_over_lambda_h(s.restitution, crate::theory::a2_vne(s.restitution));
+    let d = s.dimension;
+    let lc = d.lc_over_lambda_h(s.restitution, d.a2_vne(s.restitution));
     let stable = if s.box_mfp < lc { "stable" } else { "unstable" };
     match s.engine {
         EngineKind::Md => format!(
@@ -65,7 +66,7 @@ pub fn model_statement(s: &Scene) -> String {
         EngineKind::Dsmc => format!(
             "{}: DSMC (the Boltzmann limit), {}",
             s.name,
-            s.dsmc_params(0).model().1
+            s.dsmc_params(0).model_in(d).1
         ),
     }
 }
