@@ -7,7 +7,7 @@ use gran_node::analysis::fields::snapshot_stats;
 use gran_node::engine::Control;
 use gran_node::engine::md::{Md, MdKnobs, MdParams};
 use gran_node::protocol::stream::{RunStream, Sink};
-use gran_node::protocol::{self, Body, Kind, RunStart, blob};
+use gran_node::protocol::{self, Body, Kind, RunStart};
 
 struct Messages(Vec<Vec<u8>>);
 
@@ -32,6 +32,7 @@ fn the_elastic_gas_at_n_005_matches_theory() {
         knobs: MdKnobs::default(),
     };
     let start = RunStart {
+        dimension: 2,
         scene: "el".into(),
         engine: "md".into(),
         run: 0,
@@ -56,13 +57,15 @@ fn the_elastic_gas_at_n_005_matches_theory() {
             (h, Body::Snapshot(s)) => {
                 times.push((s.index, s.time));
                 if h.tau >= 0.0 {
-                    let (pos, vel) = blob::decode_snapshot(&s.data);
+                    let (pos, vel) = s.points::<glam::DVec2>().expect("2D");
                     fields.push(snapshot_stats(&pos, &vel, l, s.velocity_scale));
                 }
             }
             (_, Body::CollisionBatch(c)) if c.interval >= 0 => {
                 // Interval k runs from snapshot k to k + 1; windows of 5 are aligned to 0.
-                blob::records(&c.records).for_each(|r| window.add(&r, c.probability));
+                c.records::<glam::DVec2>()
+                    .expect("2D")
+                    .for_each(|r| window.add(&r, c.probability));
                 if (c.interval + 1) % 5 == 0 {
                     windows.push((std::mem::take(&mut window), c.interval + 1));
                 }

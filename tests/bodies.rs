@@ -9,6 +9,7 @@ use serde_bytes::ByteBuf;
 /// A one-part snapshot of `particles` with this part's `data` (32 bytes a particle).
 pub fn snapshot(index: i64, particles: u32, data: Vec<u8>) -> Body {
     Body::Snapshot(Snapshot {
+        dimension: 2,
         index,
         time: 1.0,
         collisions: 0,

@@ -32,7 +32,7 @@ fn recorded(name: &str) -> BTreeMap<i64, State> {
         let Ok((_, Body::Snapshot(s))) = protocol::decode(&m.data) else {
             continue;
         };
-        let (pos, vel) = protocol::blob::decode_snapshot(&s.data);
+        let (pos, vel) = s.points::<glam::DVec2>().expect("2D");
         let e = out.entry(s.index).or_insert_with(|| {
             let n = s.particles as usize;
             (vec![[0.0; 2]; n], vec![[0.0; 2]; n])

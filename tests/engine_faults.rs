@@ -5,7 +5,7 @@
 //! whose disk fills up stops with one clear line, the engine stops cleanly, and what
 //! was written is recovered.
 
-use crate::procs::{bin, finish, recorder, router, scene_file, spawn, summary_of};
+use crate::procs::{bin, finish, live_analyzer, recorder, router, scene_file, spawn, summary_of};
 use std::time::Duration;
 
 #[test]
@@ -17,15 +17,7 @@ fn an_engine_killed_mid_run_is_reported_incomplete_and_the_others_go_on() {
     let file = dir.path().join("two.mcap");
     let out = dir.path().join("analysis");
     let rec = recorder(&ep, file.to_str().expect("utf-8"), &["--runs", "2"]);
-    let an = spawn(&[
-        "analyze",
-        "--connect",
-        &ep,
-        "--runs",
-        "2",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let an = live_analyzer(&ep, &out);
     let args = |s: &std::path::Path| {
         vec![
             "md".to_string(),

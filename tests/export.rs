@@ -73,7 +73,11 @@ fn every_format_reads_back_in_the_fields_tools_with_the_recorded_values() {
 }
 
 /// Writes every message of a stream into a recording.
-struct ToFile<'a>(&'a mut Recorder<std::io::BufWriter<std::fs::File>>, RunKey);
+/// A sink into a recording, on the keys of run `.1`.
+pub struct ToFile<'a>(
+    pub &'a mut Recorder<std::io::BufWriter<std::fs::File>>,
+    pub RunKey,
+);
 
 impl Sink for ToFile<'_> {
     fn send(&mut self, kind: Kind, message: Vec<u8>) -> Control {
@@ -87,28 +91,38 @@ impl Sink for ToFile<'_> {
 /// A real MD run (N = 400, tau 0 to 6, a snapshot per tau) recorded with full dumps
 /// only at even snapshot indices: the odd ones are reduced (cell sums only).
 fn mixed_recording(path: &std::path::Path) {
+    let f = std::io::BufWriter::new(std::fs::File::create(path).expect("file"));
+    let mut rec = Recorder::new(f, &Default::default()).expect("recorder");
+    md_into(&mut rec, "mix", 2);
+    rec.finish().expect("finish");
+}
+
+/// That run as scene `scene` (producer 7) into `rec`, full dumps every `full_every`
+/// snapshots.
+pub fn md_into(
+    rec: &mut Recorder<std::io::BufWriter<std::fs::File>>,
+    scene: &str,
+    full_every: u32,
+) {
     let start = RunStart {
-        scene: "mix".into(),
+        scene: scene.into(),
         collision_window: 1.0,
         ..crate::wire::start()
     };
-    let f = std::io::BufWriter::new(std::fs::File::create(path).expect("file"));
-    let mut rec = Recorder::new(f, &Default::default()).expect("recorder");
     let rk = RunKey {
-        scene: Id::new("scene", "mix").expect("id"),
+        scene: Id::new("scene", scene).expect("id"),
         engine: Id::new("engine", "md").expect("id"),
         run: 0,
     };
-    let mut stream = RunStream::new(ToFile(&mut rec, rk), &start, 7)
+    let mut stream = RunStream::new(ToFile(rec, rk), &start, 7)
         .expect("start")
-        .with_full_every(2);
+        .with_full_every(full_every);
     let r = Md::new(params(400, 0.05, 0.9, 2.0, 6.0, 1.0, 3))
         .expect("md")
         .run(&mut stream);
     stream
         .finish(0, r.events.collisions, 0.0, "")
         .expect("finish");
-    rec.finish().expect("finish");
 }
 
 #[test]

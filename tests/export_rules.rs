@@ -89,6 +89,7 @@ fn a_run_over_the_memory_budget_is_refused_with_one_line_and_nothing_allocated()
         ..crate::wire::start()
     };
     let h = |kind, seq| Header {
+        version: 1,
         kind,
         run: 0,
         producer: 9,
@@ -135,6 +136,7 @@ fn overlapping_parts_are_refused_never_zero_filled() {
         ..crate::wire::start()
     };
     let h = |kind, seq| Header {
+        version: 1,
         kind,
         run: 0,
         producer: 5,

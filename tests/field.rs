@@ -333,6 +333,7 @@ fn eight_squatting_producers_do_not_keep_a_clean_copy_out() {
     let squat = client(&ep);
     for producer in 1..=8u64 {
         let h = Header {
+            version: 1,
             kind: Kind::CollisionBatch,
             run: 0,
             producer,
@@ -341,6 +342,7 @@ fn eight_squatting_producers_do_not_keep_a_clean_copy_out() {
             wall_ns: 0,
         };
         let b = Body::CollisionBatch(CollisionBatch {
+            dimension: 2,
             interval: 0,
             time0: 0.0,
             probability: 1.0,

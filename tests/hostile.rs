@@ -47,6 +47,7 @@ fn scenes(dir: &Path) -> [std::path::PathBuf; 2] {
 
 fn h(kind: Kind, seq: u64) -> Header {
     Header {
+        version: 1,
         kind,
         run: 0,
         producer: HOSTILE,
@@ -60,6 +61,7 @@ use crate::bodies::{run_end as end, snapshot};
 
 fn batch(parts: u32, probability: f64, records: Vec<u8>) -> Body {
     Body::CollisionBatch(CollisionBatch {
+        dimension: 2,
         interval: 0,
         time0: 0.0,
         probability,

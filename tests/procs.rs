@@ -143,6 +143,12 @@ pub fn recorder(ep: &str, file: &str, extra: &[&str]) -> Proc {
     spawn(&args)
 }
 
+/// `gran-node analyze --connect EP --runs 2 --out OUT`: a live analyzer of two runs.
+pub fn live_analyzer(ep: &str, out: &std::path::Path) -> Proc {
+    let out = out.to_str().expect("utf-8");
+    spawn(&["analyze", "--connect", ep, "--runs", "2", "--out", out])
+}
+
 /// `gran-node md --connect EP --scene SCENE --wait-for ROLE --rejoin 3`: a waited-for
 /// node that goes away stops the run after 3 s (30 s by default).
 pub fn engine(ep: &str, scene: &str, role: &str) -> Proc {

@@ -33,3 +33,4 @@ mod trust_bus;
 pub mod two_hosts;
 mod util;
 pub mod wire;
+mod wire3d;

@@ -27,6 +27,7 @@ pub fn key(m: &[u8]) -> String {
 
 fn header(kind: Kind, producer: u64, seq: u64) -> Header {
     Header {
+        version: 1,
         kind,
         run: 0,
         producer,

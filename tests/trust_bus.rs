@@ -69,6 +69,7 @@ fn recover_refuses_to_overwrite_its_input() {
 fn stray_end() -> Vec<u8> {
     use gran_node::protocol::{Header, Kind, encode};
     let h = Header {
+        version: 1,
         kind: Kind::RunEnd,
         run: 0,
         producer: 99,

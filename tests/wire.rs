@@ -3,12 +3,14 @@
 
 use crate::util::params;
 use gran_node::engine::md::Md;
-use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot};
+use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot, Vector};
+use gran_node::protocol::blob::WireVector;
 use gran_node::protocol::stream::{Audit, RunStream, Sink};
-use gran_node::protocol::{self, Body, Kind, RunStart, blob};
+use gran_node::protocol::{self, Body, Kind, RunStart};
 
+/// The messages a stream sent, in order.
 #[derive(Default)]
-struct Messages(Vec<Vec<u8>>);
+pub struct Messages(pub Vec<Vec<u8>>);
 
 impl Sink for &mut Messages {
     fn send(&mut self, _kind: Kind, message: Vec<u8>) -> Control {
@@ -17,19 +19,19 @@ impl Sink for &mut Messages {
     }
 }
 
-/// Keeps the engine's own view next to the stream's.
-struct Tee<'a, S: Sink> {
-    stream: RunStream<S>,
-    snaps: &'a mut Vec<(Vec<glam::DVec2>, Vec<glam::DVec2>)>,
-    records: &'a mut Vec<CollisionRecord>,
+/// Keeps the engine's own view next to the stream's (in the engine's dimension `V`).
+pub struct Tee<'a, S: Sink, V: Vector> {
+    pub stream: RunStream<S>,
+    pub snaps: &'a mut Vec<(Vec<V>, Vec<V>)>,
+    pub records: &'a mut Vec<CollisionRecord<V>>,
 }
 
-impl<S: Sink> Observer for Tee<'_, S> {
-    fn on_collision(&mut self, c: &CollisionRecord) {
+impl<S: Sink, V: WireVector> Observer<V> for Tee<'_, S, V> {
+    fn on_collision(&mut self, c: &CollisionRecord<V>) {
         self.records.push(*c);
         self.stream.on_collision(c);
     }
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         self.snaps.push((s.pos.to_vec(), s.vel.to_vec()));
         self.stream.on_snapshot(s)
     }
@@ -38,6 +40,7 @@ impl<S: Sink> Observer for Tee<'_, S> {
 /// The run start of these tests' 400-disk run.
 pub fn start() -> RunStart {
     RunStart {
+        dimension: 2,
         scene: "wire-test".into(),
         engine: "md".into(),
         run: 0,
@@ -76,8 +79,8 @@ fn a_run_streams_completely_and_decodes_to_the_engines_data() {
         let (h, b) = protocol::decode(m).expect("decodes");
         audit.add(&h, &b, m);
         match b {
-            Body::Snapshot(s) => got_snaps.push(blob::decode_snapshot(&s.data)),
-            Body::CollisionBatch(c) => got_records.extend(blob::records(&c.records)),
+            Body::Snapshot(s) => got_snaps.push(s.points().expect("2D")),
+            Body::CollisionBatch(c) => got_records.extend(c.records::<glam::DVec2>().expect("2D")),
             _ => {}
         }
     }

@@ -1,5 +1,6 @@
 """The same per-message dump as ``gran-node info --messages``, made by this package's own
-decoder: the cross-check that keeps the Rust and Python readers equal."""
+decoder: the cross-check that keeps the Rust and Python readers equal (a message of wire
+format v2, a 3D run's, has ``"version": 2`` and its run start ``"dimension": 3``)."""
 
 import builtins
 
@@ -19,6 +20,9 @@ def _h(a):
 
 
 def _body(kind, b):
+    if kind == "run_start" and b["dimension"] != 2:
+        return {"scene": b["scene"], "engine": b["engine"], "particles": b["particles"],
+                "dimension": b["dimension"]}
     if kind == "run_start":
         return {"scene": b["scene"], "engine": b["engine"], "particles": b["particles"]}
     if kind == "snapshot":
@@ -48,5 +52,8 @@ def dump(path):
             except WireError as e:
                 yield {"topic": channel.topic, "error": str(e)}
                 continue
-            yield {"topic": channel.topic, "kind": h.kind, "run": h.run, "producer": _hex(h.producer),
-                   "seq": h.seq, "tau": h.tau, "body": _body(h.kind, b)}
+            line = {"topic": channel.topic, "kind": h.kind, "run": h.run, "producer": _hex(h.producer),
+                    "seq": h.seq, "tau": h.tau, "body": _body(h.kind, b)}
+            if h.version != 1:
+                line["version"] = h.version
+            yield line

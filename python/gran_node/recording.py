@@ -102,17 +102,26 @@ class Copy:
             if kinds is None or header.kind in kinds:
                 yield header, body
 
+    @property
+    def dimension(self):
+        """2 or 3, as the run start says (2 without one)."""
+        return self.start["dimension"] if self.start else 2
+
     def snapshots(self):
         """Every whole full snapshot: dicts with index, tau, time, collisions, elastic and
-        ``pos``, ``vel`` (N x 2, real velocities); parts joined, checked not to overlap."""
-        n = self.start["particles"] if self.start else 0
+        ``pos``, ``vel`` (N x d, real velocities; d = :attr:`dimension`); parts joined,
+        checked not to overlap and to be of the run start's dimension."""
+        n, d = (self.start["particles"] if self.start else 0), self.dimension
         open_ = {}  # at most OPEN snapshots being joined; an older unfinished one is dropped
         for h, s in self.messages({"snapshot"}):
             if s["particles"] != n:
                 raise WireError(f"snapshot {s['index']}: {s['particles']} particles, run start says {n}")
+            if s["dimension"] != d:
+                raise WireError(f"snapshot {s['index']}: {s['dimension']}D (wire format v{h.version}), "
+                                f"the run start says {d}D")
             if s["index"] not in open_ and len(open_) >= OPEN:
                 del open_[min(open_)]
-            p = open_.setdefault(s["index"], {"pos": np.zeros((n, 2)), "vel": np.zeros((n, 2)),
+            p = open_.setdefault(s["index"], {"pos": np.zeros((n, d)), "vel": np.zeros((n, d)),
                                               "filled": np.zeros(n, bool)})
             k = len(s["pos"])
             sl = slice(s["first"], s["first"] + k)
@@ -133,8 +142,12 @@ class Copy:
 
     def collisions(self):
         """Every collision batch: dicts with interval, time0, probability and ``records``
-        (a structured array, :data:`gran_node.wire.RECORD`)."""
-        for _, b in self.messages({"collisions"}):
+        (a structured array, :data:`gran_node.wire.RECORD`, in 3D
+        :data:`gran_node.wire.RECORD3`), checked to be of the run start's dimension."""
+        for h, b in self.messages({"collisions"}):
+            if b["dimension"] != self.dimension:
+                raise WireError(f"collision batch {b['interval']}: {b['dimension']}D (wire format "
+                                f"v{h.version}), the run start says {self.dimension}D")
             yield b
 
     def status(self):

@@ -272,3 +272,28 @@ def test_the_live_bus_over_tls_with_the_analyzer_login(tmp_path):
         engine_args=("--config", str(certs / "engine-tls.json5")),
         config=str(certs / "analyzer-tls.json5"))
     same_as_the_demo(got, errors)
+
+
+def test_other_wire_versions_are_refused_in_one_line():
+    # 3D runs' messages (wire format v2, made by the Rust side) are read in
+    # tests/wire3d.rs through tests/python/read_3d.py; here the refusals, on the demo's bytes.
+    with open(DEMO, "rb") as f:
+        first = {}
+        for _, c, m in make_reader(f).iter_messages():
+            first.setdefault(c.topic.rsplit("/", 1)[-1], m.data)
+    start = first["run_start"]
+    for version in (0, 3, 65535):
+        with pytest.raises(gran_node.WireError) as e:
+            gran_node.decode(start[:4] + struct.pack("<H", version) + start[6:])
+        assert f"version {version}:" in str(e.value) and "\n" not in str(e.value)
+    # A v2 run start is the dimension byte, then the v1 fields.
+    v2 = start[:4] + struct.pack("<H", 2) + start[6:HEADER.size] + b"\x03" + start[HEADER.size:]
+    h, b = gran_node.decode(v2)
+    assert (h.version, b["dimension"], b["scene"]) == (2, 3, "demo")
+    assert gran_node.decode(start)[1]["dimension"] == 2
+    with pytest.raises(gran_node.WireError, match="dimension = 2 in wire format v2"):
+        gran_node.decode(v2[:HEADER.size] + b"\x02" + v2[HEADER.size + 1:])
+    # A 2D snapshot's blob under a v2 header is not a whole number of 3D particles.
+    snap = first["snapshot"]
+    with pytest.raises(gran_node.WireError, match="48-byte items"):
+        gran_node.decode(snap[:4] + struct.pack("<H", 2) + snap[6:])

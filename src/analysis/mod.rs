@@ -45,12 +45,13 @@ impl Analyzer {
     }
 }
 
-/// The (scene, engine) groups of a ledger and the copies that stand for their runs.
+/// The (scene, engine) groups of a ledger and the copies that stand for their runs
+/// (measured runs only: 3D runs are audited, not analysed yet).
 pub fn groups(
     ledger: &Ledger<run::RunAnalysis>,
 ) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
     let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
-    for (rk, c) in ledger.chosen_all() {
+    for (rk, c) in ledger.chosen_all().filter(|(_, c)| c.tally.measured()) {
         g.entry((rk.scene.to_string(), rk.engine.to_string()))
             .or_default()
             .push(&c.tally);

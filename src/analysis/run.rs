@@ -9,6 +9,11 @@
 //! [`crate::protocol::ledger`] (checked, against the run start where there is one, and
 //! never a duplicate); snapshots that came before the run start are checked against it
 //! when it comes. At most [`OPEN_PARTS`] snapshots are being joined at once.
+//!
+//! 3D runs (wire format v2) are admitted and audited like any run, but not measured:
+//! 3D analysis is not supported yet. Their run start leaves one line ([`Tally::remark`]),
+//! their snapshots and collision records are dropped, and they enter no group
+//! ([`crate::analysis::groups`]), so 2D runs in the same stream are analysed as ever.
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::CellStats;
@@ -73,6 +78,8 @@ pub struct RunAnalysis {
     pub last_sent_ns: u64,
     /// The run's engine went away before its run end (live analysis only).
     pub lost: bool,
+    /// The line to print about this run once (a 3D run: not measured).
+    remark: Option<String>,
     /// Density and flow maps per snapshot index: on the 30 x 30 grid from every
     /// snapshot, and on the fine grid (about one lambda_H per cell) from full ones.
     pub maps: Maps,
@@ -111,6 +118,12 @@ impl Maps {
 }
 
 impl RunAnalysis {
+    /// Whether this run is measured: 2D (or its run start not seen yet). 3D analysis
+    /// is not supported yet.
+    pub fn measured(&self) -> bool {
+        self.start.as_ref().is_none_or(|s| s.dimension == 2)
+    }
+
     fn every(&self) -> f64 {
         self.start.as_ref().map_or(1.0, |s| s.snapshot_every)
     }
@@ -164,20 +177,7 @@ impl RunAnalysis {
     fn take_message(&mut self, h: &Header, b: &Body) {
         self.last_sent_ns = self.last_sent_ns.max(h.wall_ns);
         match b {
-            Body::RunStart(s) => {
-                self.start = Some(s.clone());
-                self.meta = SceneMeta::parse(&s.meta_json);
-                let bounds = Bounds::of(s);
-                for (h, snap) in std::mem::take(&mut self.pending) {
-                    // Checked now that the start it must agree with is known.
-                    let snap = Body::Snapshot(snap);
-                    if bounds.check(&snap).is_ok()
-                        && let Body::Snapshot(snap) = snap
-                    {
-                        self.snapshot(&h, &snap);
-                    }
-                }
-            }
+            Body::RunStart(s) => self.start(s),
             Body::Snapshot(s) if self.start.is_none() => self.pending.push((*h, s.clone())),
             Body::Snapshot(s) => self.snapshot(h, s),
             Body::Cells(c) => {
@@ -195,16 +195,51 @@ impl RunAnalysis {
                 self.insert(h.tau, c.index, c.time, c.collisions, stats);
             }
             Body::CollisionBatch(c) => {
+                let Ok(records) = c.records::<DVec2>() else {
+                    return;
+                };
                 let w = c.interval.div_euclid(self.per_window());
                 let sums = self.sums.entry(w).or_default();
-                blob::records(&c.records).for_each(|r| sums.add(&r, c.probability));
+                records.for_each(|r| sums.add(&r, c.probability));
             }
             _ => {}
         }
     }
 
+    /// Takes the run start: the snapshots that came before it are checked against it
+    /// and measured (a 3D run's are dropped, with a remark).
+    fn start(&mut self, s: &RunStart) {
+        self.start = Some(s.clone());
+        self.meta = SceneMeta::parse(&s.meta_json);
+        let pending = std::mem::take(&mut self.pending);
+        if !self.measured() {
+            self.remark = Some(format!(
+                "run {}/{}/{}: a {}D run (wire format v{}): admitted and audited, but 3D \
+                 analysis is not supported yet: it enters no table, figure or summary",
+                s.scene,
+                s.engine,
+                s.run,
+                s.dimension,
+                crate::protocol::version_for(s.dimension).unwrap_or(0)
+            ));
+            return;
+        }
+        let bounds = Bounds::of(s);
+        for (h, snap) in pending {
+            // Checked now that the start it must agree with is known.
+            let snap = Body::Snapshot(snap);
+            if bounds.check(&h, &snap).is_ok()
+                && let Body::Snapshot(snap) = snap
+            {
+                self.snapshot(&h, &snap);
+            }
+        }
+    }
+
     fn snapshot(&mut self, h: &Header, s: &crate::protocol::Snapshot) {
-        let (pos, vel) = blob::decode_snapshot(&s.data);
+        let Ok((pos, vel)) = s.points::<DVec2>() else {
+            return;
+        };
         if !self.parts.contains_key(&s.index) && self.parts.len() >= OPEN_PARTS {
             self.parts.pop_first();
         }
@@ -311,6 +346,9 @@ impl Tally for RunAnalysis {
     }
     fn set_lost(&mut self) {
         self.lost = true;
+    }
+    fn remark(&mut self) -> Option<String> {
+        self.remark.take()
     }
 }
 

@@ -236,6 +236,8 @@ pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
         record_probability: scene.record_probability,
         software: env!("CARGO_PKG_VERSION").into(),
         meta_json: meta.to_json(),
+        // Scenes are 2D; a 3D run's start says 3 (wire format v2).
+        dimension: 2,
     }
 }
 
@@ -255,19 +257,8 @@ pub fn stream(
     };
     let start = run_start(scene, engine, k);
     let producer = producer_id();
-    // The run start exactly as the stream sends it (seq 0, tau 0; the wall-clock field,
-    // which checksums leave out, is 0): a late joiner's copy audits the same.
-    let start_bytes = crate::protocol::encode(
-        &crate::protocol::Header {
-            kind: Kind::RunStart,
-            run: k,
-            producer,
-            seq: 0,
-            tau: 0.0,
-            wall_ns: 0,
-        },
-        &crate::protocol::Body::RunStart(start.clone()),
-    )?;
+    // The run start exactly as the stream sends it: a late joiner's copy audits the same.
+    let start_bytes = crate::protocol::stream::start_message(&start, producer)?;
     let meta_key = run.meta();
     let name = format!("{} run {k}", scene.name);
     let meta = session

@@ -5,7 +5,8 @@
 //! applied), T and a2 of each frame — filtered by scene, run and tau, with every message
 //! checked against its run start; and the writers ([`gsd`], [`h5md`], [`extxyz`]), with the pairs in contact of each
 //! frame ([`contacts`]). Reduced
-//! snapshots (per-cell sums only) have no particles and are counted as skipped.
+//! snapshots (per-cell sums only) have no particles and are counted as skipped. 3D runs
+//! (wire format v2) are not exported yet: each is refused with one line.
 
 pub mod contacts;
 pub mod extxyz;
@@ -17,7 +18,7 @@ use crate::analysis::fields::snapshot_stats;
 use crate::protocol::keys::RunKey;
 use crate::protocol::ledger::{Bounds, Ledger};
 use crate::protocol::stream::Audit;
-use crate::protocol::{Body, Kind, RunStart, Snapshot, blob, decode};
+use crate::protocol::{Body, Kind, RunStart, Snapshot, decode};
 use crate::record::{RecordError, read};
 use glam::DVec2;
 use std::collections::{BTreeMap, HashMap};
@@ -88,8 +89,11 @@ pub struct Tally {
     pub unfinished: u64,
     /// Messages of a copy of a run other than the one the analysis uses, left out.
     pub other_copies: u64,
-    /// Runs refused because their frames would not fit the memory budget, one line each.
+    /// Runs refused, one line each: their frames would not fit the memory budget, or
+    /// they are 3D (not exported yet).
     pub too_big: Vec<String>,
+    /// Those runs: their other messages are left out, not counted.
+    pub refused_runs: std::collections::BTreeSet<RunKey>,
 }
 
 /// What the reader hands on: a whole frame, or the end of a run (its file can close).
@@ -180,34 +184,29 @@ pub fn frames<R: Read>(
             continue;
         }
         match body {
-            Body::RunStart(s) if !runs.contains_key(&rk) => {
-                let need = bytes_needed(s.particles);
-                if need > budget {
-                    t.too_big.push(format!(
-                        "{}/{}/{}: {} particles need {:.2} GiB to join its frames, over the \
-                         budget of {:.2} GiB (--max-memory): not exported",
-                        rk.scene,
-                        rk.engine,
-                        rk.run,
-                        s.particles,
-                        need as f64 / (1u64 << 30) as f64,
-                        budget as f64 / (1u64 << 30) as f64
-                    ));
-                    continue;
+            Body::RunStart(s) if !runs.contains_key(&rk) && !t.refused_runs.contains(&rk) => {
+                match exportable(&rk, &s, budget) {
+                    Ok(()) => {
+                        let run = Run {
+                            start: s,
+                            producer: h.producer,
+                            open: BTreeMap::new(),
+                            cells: Default::default(),
+                            full: Default::default(),
+                        };
+                        runs.insert(rk, run);
+                    }
+                    Err(line) => {
+                        t.too_big.push(line);
+                        t.refused_runs.insert(rk);
+                    }
                 }
-                let run = Run {
-                    start: s,
-                    producer: h.producer,
-                    open: BTreeMap::new(),
-                    cells: Default::default(),
-                    full: Default::default(),
-                };
-                runs.insert(rk, run);
             }
+            _ if t.refused_runs.contains(&rk) => {}
             Body::Cells(c) if filter.tau(h.tau) => {
                 if let Some(run) = runs.get_mut(&rk)
                     && Bounds::of(&run.start)
-                        .check(&Body::Cells(c.clone()))
+                        .check(&h, &Body::Cells(c.clone()))
                         .is_ok()
                 {
                     run.cells.insert(c.index);
@@ -219,7 +218,7 @@ pub fn frames<R: Read>(
                     continue;
                 };
                 if Bounds::of(&run.start)
-                    .check(&Body::Snapshot(s.clone()))
+                    .check(&h, &Body::Snapshot(s.clone()))
                     .is_err()
                 {
                     t.refused += 1;
@@ -247,11 +246,40 @@ pub fn frames<R: Read>(
     Ok(t)
 }
 
+/// `Err(line)` if run `rk` of `s` is not to be exported: 3D (not supported yet), or
+/// its frames need more than `budget` bytes.
+fn exportable(rk: &RunKey, s: &RunStart, budget: u64) -> Result<(), String> {
+    let name = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
+    if s.dimension != 2 {
+        return Err(format!(
+            "{name}: a {}D run (wire format v{}): export of 3D runs is not supported yet: \
+             not exported",
+            s.dimension,
+            crate::protocol::version_for(s.dimension).unwrap_or(0)
+        ));
+    }
+    let need = bytes_needed(s.particles);
+    if need > budget {
+        return Err(format!(
+            "{name}: {} particles need {:.2} GiB to join its frames, over the budget of \
+             {:.2} GiB (--max-memory): not exported",
+            s.particles,
+            need as f64 / (1u64 << 30) as f64,
+            budget as f64 / (1u64 << 30) as f64
+        ));
+    }
+    Ok(())
+}
+
 /// Adds one part; the whole frame once every particle of the snapshot has arrived. A
 /// part out of range, or overlapping a part already received, is refused.
 fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
     let n = run.start.particles as usize;
-    let (pos, vel) = blob::decode_snapshot(&s.data);
+    // Of the run's dimension (2D), checked against its run start.
+    let Ok((pos, vel)) = s.points::<DVec2>() else {
+        t.refused += 1;
+        return None;
+    };
     let first = s.first as usize;
     let Some(end) = first
         .checked_add(pos.len())

@@ -5,9 +5,15 @@
 //! self-consistent before anyone reads it: blob lengths match their counts (checked
 //! arithmetic, nothing sized from a declared count), every float is finite, every code is
 //! one the format defines. What a body can only be checked against its run's start
-//! (snapshot indices, particle counts) is [`super::ledger::Bounds`]'s.
+//! (snapshot indices, particle counts, the dimension) is [`super::ledger::Bounds`]'s.
+//!
+//! The dimension: a run start says it (`dimension`, on the wire in format v2 only: v1
+//! is 2D), and the snapshots and collision batches of a run carry it too, set on
+//! decoding from the header's version (it is not a field of their layout). Their blobs
+//! are read through [`Snapshot::points`] and [`CollisionBatch::records`], which refuse
+//! a body of another dimension than the reader's with one line ([`OtherDimension`]).
 
-use super::blob::{CELL_BYTES, CELL_GRID, RECORD_BYTES, SNAPSHOT_BYTES_PER_PARTICLE};
+use super::blob::{self, CELL_BYTES, CELL_GRID, WireVector};
 use serde::{Deserialize, Serialize};
 use serde_bytes::ByteBuf;
 
@@ -41,6 +47,35 @@ fn finite_f64s(what: &str, blob: &[u8]) -> Result<(), String> {
     match bad {
         Some(k) => Err(format!("{what} holds a non-finite number at value {k}")),
         None => Ok(()),
+    }
+}
+
+/// A body of another dimension than its reader takes: one line, never a misread.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("a {what} of a {found}D run (wire format v{version}): this reader takes {want}D only")]
+pub struct OtherDimension {
+    /// What was refused ("snapshot", "collision batch").
+    pub what: &'static str,
+    /// Its dimension.
+    pub found: u8,
+    /// The wire format version of that dimension.
+    pub version: u16,
+    /// The reader's.
+    pub want: u8,
+}
+
+impl OtherDimension {
+    /// `Ok` if a `what` of `found` dimensions is of `V`'s.
+    fn check<V: WireVector>(what: &'static str, found: u8) -> Result<(), Self> {
+        if found == V::DIMENSION {
+            return Ok(());
+        }
+        Err(Self {
+            what,
+            found,
+            version: super::version_for(found).unwrap_or(0),
+            want: V::DIMENSION,
+        })
     }
 }
 
@@ -80,6 +115,10 @@ pub struct RunStart {
     pub software: String,
     /// The scene and engine knobs as JSON (every key of the scene file).
     pub meta_json: String,
+    /// 2 (disks, wire format v1) or 3 (spheres, v2): on the wire only in v2, as a u8
+    /// before the other fields.
+    #[serde(skip)]
+    pub dimension: u8,
 }
 
 impl Check for RunStart {
@@ -125,6 +164,9 @@ impl Check for RunStart {
                 self.restitution
             ));
         }
+        if super::version_for(self.dimension).is_none() {
+            return Err(format!("dimension = {} (must be 2 or 3)", self.dimension));
+        }
         Ok(())
     }
 }
@@ -152,20 +194,30 @@ pub struct Snapshot {
     pub part: u32,
     /// Number of parts.
     pub parts: u32,
-    /// `blob::SNAPSHOT` layout: x, y, vx, vy as f64 arrays of this part's count.
+    /// [`blob`] layout: x, y (, z), vx, vy (, vz) as f64 arrays of this part's count.
     pub data: ByteBuf,
+    /// 2 or 3, from the header's version (not part of the layout).
+    #[serde(skip)]
+    pub dimension: u8,
 }
 
 impl Snapshot {
     /// Particles in this part.
     pub fn count(&self) -> usize {
-        self.data.len() / super::blob::SNAPSHOT_BYTES_PER_PARTICLE
+        self.data.len() / blob::snapshot_bytes_per_particle(self.dimension)
+    }
+
+    /// This part's positions and stored velocities, if the snapshot is of `V`'s
+    /// dimension.
+    pub fn points<V: WireVector>(&self) -> Result<(Vec<V>, Vec<V>), OtherDimension> {
+        OtherDimension::check::<V>("snapshot", self.dimension)?;
+        Ok(blob::decode_snapshot(&self.data))
     }
 }
 
 impl Check for Snapshot {
     fn check(&self) -> Result<(), String> {
-        let per = SNAPSHOT_BYTES_PER_PARTICLE;
+        let per = blob::snapshot_bytes_per_particle(self.dimension);
         if !self.data.len().is_multiple_of(per) {
             return Err(format!(
                 "data of {} bytes is not a multiple of {per}",
@@ -210,20 +262,39 @@ pub struct CollisionBatch {
     pub part: u32,
     /// Number of parts.
     pub parts: u32,
-    /// `blob::RECORD_BYTES`-byte records (`blob::encode_record` layout).
+    /// Records of the [`blob`] layout of the run's dimension (40 bytes in 2D, 56 in 3D).
     pub records: ByteBuf,
+    /// 2 or 3, from the header's version (not part of the layout).
+    #[serde(skip)]
+    pub dimension: u8,
 }
 
 impl CollisionBatch {
+    /// Bytes per record of this batch's dimension.
+    pub fn record_bytes(&self) -> usize {
+        match self.dimension {
+            3 => blob::RECORD3_BYTES,
+            _ => blob::RECORD_BYTES,
+        }
+    }
+
     /// Records in this part.
     pub fn count(&self) -> usize {
-        self.records.len() / super::blob::RECORD_BYTES
+        self.records.len() / self.record_bytes()
+    }
+
+    /// The records, if the batch is of `V`'s dimension.
+    pub fn records<V: WireVector>(
+        &self,
+    ) -> Result<impl Iterator<Item = V::Record> + '_, OtherDimension> {
+        OtherDimension::check::<V>("collision batch", self.dimension)?;
+        Ok(blob::records::<V::Record>(&self.records))
     }
 }
 
 impl Check for CollisionBatch {
     fn check(&self) -> Result<(), String> {
-        let per = RECORD_BYTES;
+        let per = self.record_bytes();
         if !self.records.len().is_multiple_of(per) {
             return Err(format!(
                 "records of {} bytes are not a multiple of {per}",
@@ -238,6 +309,7 @@ impl Check for CollisionBatch {
                 self.probability
             ));
         }
+        // Every field after i and j is an f32, in both layouts.
         let bad = self.records.chunks_exact(per).position(|r| {
             r[8..]
                 .chunks_exact(4)

@@ -5,7 +5,8 @@
 //! plus the producer id of its header: two engine processes publishing the same run
 //! key (a retried job, a replay during a live session) are two *copies*, kept apart.
 //! Every message is decoded and checked ([`super::body::Check`]), then checked against
-//! its copy's run start ([`Bounds`]: indices, particle counts), then audited (a
+//! its copy's run start ([`Bounds`]: the wire format version of its dimension, indices,
+//! particle counts), then audited (a
 //! duplicate sequence number is counted and dropped); only then does the listener's
 //! per-copy state (a [`Tally`]) see it. A bad message is counted and named on one line
 //! ([`Rejections`]: once per producer and kind, at most [`MAX_LINES`] lines), never
@@ -47,6 +48,11 @@ pub trait Tally: Default {
     fn audit_mut(&mut self) -> &mut Audit;
     /// Takes one admitted (checked, not duplicate) message.
     fn take(&mut self, h: &Header, b: &Body);
+    /// A line about the copy the listener is to print once (as the admission's line),
+    /// taken when it is read: a run this tally cannot measure, say.
+    fn remark(&mut self) -> Option<String> {
+        None
+    }
     /// Bytes of snapshot data held (parts being joined, snapshots before the start).
     fn held(&self) -> usize {
         0
@@ -72,12 +78,16 @@ pub struct Bounds {
     particles: u32,
     lo: i64,
     hi: i64,
+    /// The run's dimension, and the wire format version all its messages carry.
+    dimension: u8,
+    version: u16,
 }
 
 impl Bounds {
     /// The bounds of a checked run start: snapshot indices from the warm-up's first
     /// (`-warmup_tau / snapshot_every`) to `tau_max / snapshot_every`, one of slack each
-    /// side; without those keys in `meta_json`, |index| <= 2^24.
+    /// side; without those keys in `meta_json`, |index| <= 2^24. Every message of the
+    /// run must be of the wire format version of its dimension.
     pub fn of(start: &RunStart) -> Self {
         let meta = super::meta::SceneMeta::parse(&start.meta_json);
         let every = start.snapshot_every;
@@ -93,6 +103,8 @@ impl Bounds {
             particles: start.particles,
             lo,
             hi,
+            dimension: start.dimension,
+            version: super::version_for(start.dimension).unwrap_or(0),
         }
     }
 
@@ -106,8 +118,14 @@ impl Bounds {
         Ok(())
     }
 
-    /// `Err(reason)` if `b` contradicts the run start.
-    pub fn check(&self, b: &Body) -> Result<(), String> {
+    /// `Err(reason)` if message `h`, `b` contradicts the run start.
+    pub fn check(&self, h: &Header, b: &Body) -> Result<(), String> {
+        if h.version != self.version {
+            return Err(format!(
+                "a wire format v{} message in a {}D run (its run start is v{})",
+                h.version, self.dimension, self.version
+            ));
+        }
         match b {
             Body::Snapshot(s) => {
                 self.index("snapshot index", s.index)?;

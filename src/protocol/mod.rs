@@ -10,7 +10,7 @@
 //! | offset | field | type |
 //! | --- | --- | --- |
 //! | 0 | magic `b"GRAN"` | 4 bytes |
-//! | 4 | format version ([`PROTOCOL_VERSION`]) | u16 |
+//! | 4 | format version: [`VERSION_2D`] or [`VERSION_3D`] | u16 |
 //! | 6 | kind ([`Kind`]) | u16 |
 //! | 8 | run index | u32 |
 //! | 12 | producer id | u64 |
@@ -21,7 +21,24 @@
 //! The version is read from bytes 4..6 before anything else is decoded, so a message of
 //! another version is reported as such, never as garbage. Decoding enforces
 //! [`MAX_MESSAGE`] and rejects trailing bytes.
+//!
+//! Two versions, one per dimension; every message of a run carries its run's:
+//!
+//! | version | runs | run start | snapshot data, per particle | collision record | cells |
+//! | --- | --- | --- | --- | --- | --- |
+//! | 1 | 2D (disks) | the v1 fields | x, y, vx, vy: 32 bytes | 40 bytes, angle of sigma_hat | 30 x 30 grid |
+//! | 2 | 3D (spheres) | `dimension: u8` (= 3), then the v1 fields | x, y, z, vx, vy, vz: 48 bytes | 56 bytes, sigma_hat's 3 components | none |
+//!
+//! Every other layout (header, status, run end, the fixed fields of snapshots and
+//! batches) is the same in both. Version 1 is byte for byte what it always was. A
+//! decoded body says its dimension (`RunStart::dimension`, `Snapshot::dimension`,
+//! `CollisionBatch::dimension`, [`Header::version`]); the blobs are read through
+//! `Snapshot::points` and `CollisionBatch::records`, typed by the reader's dimension
+//! ([`blob::WireVector`]), so a 2D reader gets one line about a 3D body, never a misread.
+//! 3D runs send no reduced snapshots (the 30 x 30 grid is the 2D analysis'; 3D analysis
+//! comes later): a v2 cells message does not decode.
 
+pub mod audit;
 pub mod blob;
 pub mod body;
 pub mod cells;
@@ -36,8 +53,12 @@ use serde::{Deserialize, Serialize};
 
 pub use body::{Cells, CollisionBatch, RunEnd, RunStart, Snapshot, Status};
 
-/// Version of this wire format; bumped on any layout change.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// Wire format version of 2D runs (the first; unchanged).
+pub const VERSION_2D: u16 = 1;
+/// Wire format version of 3D runs.
+pub const VERSION_3D: u16 = 2;
+/// Every version this build reads and writes (any layout change adds one).
+pub const VERSIONS: [u16; 2] = [VERSION_2D, VERSION_3D];
 /// First four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"GRAN";
 /// Largest encoded message (bigger payloads are split into numbered parts).
@@ -99,9 +120,30 @@ impl Kind {
     }
 }
 
+/// The wire format version of runs in `dimension` (2: v1, 3: v2), if any.
+pub fn version_for(dimension: u8) -> Option<u16> {
+    match dimension {
+        2 => Some(VERSION_2D),
+        3 => Some(VERSION_3D),
+        _ => None,
+    }
+}
+
+/// The dimension of runs of wire format `version`, if it is one of [`VERSIONS`].
+pub fn dimension_of(version: u16) -> Option<u8> {
+    match version {
+        VERSION_2D => Some(2),
+        VERSION_3D => Some(3),
+        _ => None,
+    }
+}
+
 /// The envelope every message starts with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Header {
+    /// Wire format version: [`VERSION_2D`] for every message of a 2D run, [`VERSION_3D`]
+    /// for a 3D run's ([`version_for`]).
+    pub version: u16,
     /// Kind of the body that follows.
     pub kind: Kind,
     /// Replica index of the run.
@@ -147,6 +189,31 @@ pub enum Body {
 }
 
 impl Body {
+    /// The dimension of a body whose layout depends on it (cells are 2D); None for
+    /// status and run end.
+    pub fn dimension(&self) -> Option<u8> {
+        match self {
+            Self::RunStart(b) => Some(b.dimension),
+            Self::Snapshot(b) => Some(b.dimension),
+            Self::CollisionBatch(b) => Some(b.dimension),
+            Self::Cells(_) => Some(2),
+            Self::Status(_) | Self::RunEnd(_) => None,
+        }
+    }
+
+    /// The body's own consistency checks ([`body::Check`]).
+    fn check(&self) -> Result<(), String> {
+        use body::Check;
+        match self {
+            Self::RunStart(b) => b.check(),
+            Self::Snapshot(b) => b.check(),
+            Self::CollisionBatch(b) => b.check(),
+            Self::Status(b) => b.check(),
+            Self::RunEnd(b) => b.check(),
+            Self::Cells(b) => b.check(),
+        }
+    }
+
     /// The kind of this body.
     pub fn kind(&self) -> Kind {
         match self {
@@ -170,7 +237,7 @@ pub enum ProtocolError {
     #[error("not a gran-node message (magic {0:02x?}, expected \"GRAN\")")]
     Magic([u8; 4]),
     /// Another format version.
-    #[error("peer speaks wire format v{found}, this build speaks v{PROTOCOL_VERSION}")]
+    #[error("peer speaks wire format v{found}, this build speaks v1 (2D) and v2 (3D)")]
     Version {
         /// Version found in the message.
         found: u16,
@@ -197,11 +264,14 @@ pub enum ProtocolError {
     Encode(String),
 }
 
-/// Encodes `header` (its kind is taken from `body`) and `body` into one message.
+/// Encodes `header` (its kind is taken from `body`) and `body` into one message of the
+/// header's version; a body that cannot travel in that version (another dimension, cells
+/// in v2) is refused.
 pub fn encode(header: &Header, body: &Body) -> Result<Vec<u8>, ProtocolError> {
+    travels_in(header.version, body).map_err(ProtocolError::Encode)?;
     let raw = RawHeader {
         magic: MAGIC,
-        version: PROTOCOL_VERSION,
+        version: header.version,
         kind: body.kind() as u16,
         run: header.run,
         producer: header.producer,
@@ -211,6 +281,7 @@ pub fn encode(header: &Header, body: &Body) -> Result<Vec<u8>, ProtocolError> {
     };
     let mut out = enc(&raw)?;
     out.extend(match body {
+        Body::RunStart(b) if header.version == VERSION_3D => enc(&(b.dimension, b))?,
         Body::RunStart(b) => enc(b)?,
         Body::Snapshot(b) => enc(b)?,
         Body::CollisionBatch(b) => enc(b)?,
@@ -228,19 +299,74 @@ fn enc<T: Serialize>(v: &T) -> Result<Vec<u8>, ProtocolError> {
     bincode::serde::encode_to_vec(v, wire()).map_err(|e| ProtocolError::Encode(e.to_string()))
 }
 
-/// Decodes one message: header checks first (size, magic, version, kind), then the body.
+/// Why a message of `kind` has no place in wire format `version`, if it has none.
+fn kind_in(version: u16, kind: Kind) -> Result<(), String> {
+    match dimension_of(version) {
+        None => Err(format!(
+            "wire format v{version} is neither v1 (2D) nor v2 (3D)"
+        )),
+        Some(3) if kind == Kind::Cells => {
+            Err("reduced snapshots (cells) are 2D only: wire format v2 (3D) has none".into())
+        }
+        Some(_) => Ok(()),
+    }
+}
+
+/// `Err(reason)` unless `body` may travel in wire format `version`: its kind has a place
+/// there, and a body that has a dimension has the version's.
+fn travels_in(version: u16, body: &Body) -> Result<(), String> {
+    kind_in(version, body.kind())?;
+    let want = dimension_of(version).unwrap_or(0);
+    match body.dimension() {
+        Some(found) if found != want => Err(format!(
+            "a {} of a {found}D run in wire format v{version}, the format of {want}D runs",
+            body.kind().as_str()
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Decodes one message: header checks first (size, magic, version, kind), then the body
+/// of the header's version.
 pub fn decode(bytes: &[u8]) -> Result<(Header, Body), ProtocolError> {
     let header = decode_header(bytes)?;
-    let rest = &bytes[HEADER_BYTES..];
-    let body = match header.kind {
-        Kind::RunStart => Body::RunStart(dec(rest, header.kind)?),
-        Kind::Snapshot => Body::Snapshot(dec(rest, header.kind)?),
-        Kind::CollisionBatch => Body::CollisionBatch(dec(rest, header.kind)?),
-        Kind::Status => Body::Status(dec(rest, header.kind)?),
-        Kind::RunEnd => Body::RunEnd(dec(rest, header.kind)?),
-        Kind::Cells => Body::Cells(dec(rest, header.kind)?),
-    };
+    let body = decode_body(&header, &bytes[HEADER_BYTES..])?;
     Ok((header, body))
+}
+
+/// The body after a checked header: its version's layout, its dimension set, checked.
+fn decode_body(h: &Header, rest: &[u8]) -> Result<Body, ProtocolError> {
+    let kind = h.kind;
+    let bad = |reason: String| ProtocolError::Body {
+        kind: kind.as_str(),
+        reason,
+    };
+    kind_in(h.version, kind).map_err(bad)?;
+    let dimension = dimension_of(h.version).unwrap_or(0);
+    let body = match kind {
+        Kind::RunStart if h.version == VERSION_3D => {
+            let (dimension, s): (u8, RunStart) = dec(rest, kind)?;
+            Body::RunStart(RunStart { dimension, ..s })
+        }
+        Kind::RunStart => Body::RunStart(RunStart {
+            dimension,
+            ..dec(rest, kind)?
+        }),
+        Kind::Snapshot => Body::Snapshot(Snapshot {
+            dimension,
+            ..dec(rest, kind)?
+        }),
+        Kind::CollisionBatch => Body::CollisionBatch(CollisionBatch {
+            dimension,
+            ..dec(rest, kind)?
+        }),
+        Kind::Status => Body::Status(dec(rest, kind)?),
+        Kind::RunEnd => Body::RunEnd(dec(rest, kind)?),
+        Kind::Cells => Body::Cells(dec(rest, kind)?),
+    };
+    travels_in(h.version, &body).map_err(bad)?;
+    body.check().map_err(bad)?;
+    Ok(body)
 }
 
 /// Decodes and checks only the header (cheap: recorders use it to index messages).
@@ -256,7 +382,7 @@ pub fn decode_header(bytes: &[u8]) -> Result<Header, ProtocolError> {
         return Err(ProtocolError::Magic(magic));
     }
     let found = u16::from_le_bytes([bytes[4], bytes[5]]);
-    if found != PROTOCOL_VERSION {
+    if !VERSIONS.contains(&found) {
         return Err(ProtocolError::Version { found });
     }
     let (raw, _): (RawHeader, usize) =
@@ -268,6 +394,7 @@ pub fn decode_header(bytes: &[u8]) -> Result<Header, ProtocolError> {
         })?;
     let kind = Kind::from_code(raw.kind).ok_or(ProtocolError::Kind(raw.kind))?;
     Ok(Header {
+        version: raw.version,
         kind,
         run: raw.run,
         producer: raw.producer,
@@ -277,10 +404,8 @@ pub fn decode_header(bytes: &[u8]) -> Result<Header, ProtocolError> {
     })
 }
 
-fn dec<T: serde::de::DeserializeOwned + body::Check>(
-    bytes: &[u8],
-    kind: Kind,
-) -> Result<T, ProtocolError> {
+/// One value of a body's layout, the whole of `bytes` (trailing bytes refused).
+fn dec<T: serde::de::DeserializeOwned>(bytes: &[u8], kind: Kind) -> Result<T, ProtocolError> {
     let (v, used): (T, usize) =
         bincode::serde::decode_from_slice(bytes, wire()).map_err(|e| ProtocolError::Body {
             kind: kind.as_str(),
@@ -289,10 +414,6 @@ fn dec<T: serde::de::DeserializeOwned + body::Check>(
     if used != bytes.len() {
         return Err(ProtocolError::Trailing(bytes.len() - used, kind.as_str()));
     }
-    v.check().map_err(|reason| ProtocolError::Body {
-        kind: kind.as_str(),
-        reason,
-    })?;
     Ok(v)
 }
 
@@ -318,3 +439,5 @@ pub fn fold_checksum(acc: u64, hash: u64) -> u64 {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_v2;

@@ -1,10 +1,11 @@
-//! From engine reports to wire messages, and back to a verdict on completeness.
+//! From engine reports to wire messages (and, re-exported from [`super::audit`], back to
+//! a verdict on completeness).
 //!
 //! Owns: [`RunStream`], an [`Observer`] that turns one run's collisions and snapshots
 //! into encoded messages (sequence numbers, collision batches per snapshot interval,
 //! parts under [`MAX_MESSAGE`], the [`RunEnd`] totals and checksum) and hands them to a
-//! [`Sink`]; and [`Audit`], which a receiver feeds with every message of a run to learn
-//! whether anything is missing.
+//! [`Sink`]; a receiver feeds [`Audit`] with every message of a run to learn whether
+//! anything is missing.
 //!
 //! Collision records are kept with the run start's `record_probability` p (a Bernoulli
 //! subsample drawn from the stream's own random stream, seeded by the run seed, so
@@ -12,15 +13,23 @@
 //!
 //! Sequence numbers: one counter for a run's data messages (run start, snapshots,
 //! collision batches, run end), contiguous from 0; status messages count separately.
+//!
+//! The dimension: a stream is an [`Observer`] of 2D and of 3D engines alike, and every
+//! message it sends carries the wire format version of its run start's `dimension`
+//! (v1 for 2D, byte for byte as always; v2 for 3D). An engine of another dimension than
+//! the run start's stops the run with an error. 3D runs send no reduced snapshots: with
+//! [`RunStream::with_full_every`] they send full dumps at every k-th snapshot and
+//! nothing between.
 
-use super::blob::{self, WireRecord};
+use super::blob::{self, Record, WireVector};
 use super::{
     Body, Cells, CollisionBatch, Header, Kind, MAX_MESSAGE, ProtocolError, RunEnd, RunStart,
     Snapshot, encode, fold_checksum, message_hash,
 };
 use crate::engine::{CollisionRecord, Control, Observer, Snapshot as EngineSnapshot};
 use serde_bytes::ByteBuf;
-use std::collections::BTreeMap;
+
+pub use super::audit::Audit;
 
 /// Where encoded messages go (a Zenoh publisher, a file, a test vector).
 pub trait Sink {
@@ -35,6 +44,9 @@ const PART_SLACK: usize = 4096;
 pub struct RunStream<S: Sink> {
     sink: S,
     run: u32,
+    /// The run's dimension and its wire format version.
+    dimension: u8,
+    version: u16,
     producer: u64,
     seq: u64,
     status_seq: u64,
@@ -57,12 +69,42 @@ pub struct RunStream<S: Sink> {
     started: std::time::Instant,
 }
 
+/// The run start message exactly as [`RunStream::new`] sends it (seq 0, tau 0), with the
+/// wall-clock field 0 (checksums leave it out): what a late joiner's request is answered
+/// with, so its copy audits the same.
+pub fn start_message(start: &RunStart, producer: u64) -> Result<Vec<u8>, ProtocolError> {
+    let header = Header {
+        version: version_of(start)?,
+        kind: Kind::RunStart,
+        run: start.run,
+        producer,
+        seq: 0,
+        tau: 0.0,
+        wall_ns: 0,
+    };
+    encode(&header, &Body::RunStart(start.clone()))
+}
+
+/// The wire format version of the run `start` begins.
+fn version_of(start: &RunStart) -> Result<u16, ProtocolError> {
+    super::version_for(start.dimension).ok_or_else(|| {
+        ProtocolError::Encode(format!(
+            "a run start of dimension {} (runs are 2D or 3D)",
+            start.dimension
+        ))
+    })
+}
+
 impl<S: Sink> RunStream<S> {
-    /// A stream that starts by sending `start`.
+    /// A stream that starts by sending `start`; its messages are of the wire format
+    /// version of `start.dimension` (2 or 3, else an error).
     pub fn new(sink: S, start: &RunStart, producer: u64) -> Result<Self, ProtocolError> {
+        let version = version_of(start)?;
         let mut s = Self {
             sink,
             run: start.run,
+            dimension: start.dimension,
+            version,
             producer,
             seq: 0,
             status_seq: 0,
@@ -97,6 +139,7 @@ impl<S: Sink> RunStream<S> {
 
     fn header(&self, kind: Kind, seq: u64, tau: f64) -> Header {
         Header {
+            version: self.version,
             kind,
             run: self.run,
             producer: self.producer,
@@ -132,8 +175,13 @@ impl<S: Sink> RunStream<S> {
     }
 
     /// Sends the collision records gathered since the last snapshot.
-    fn flush_batch(&mut self, interval: i64, time0: f64) -> Result<(), ProtocolError> {
-        let per_part = (MAX_MESSAGE - PART_SLACK) / blob::RECORD_BYTES * blob::RECORD_BYTES;
+    fn flush_batch<V: WireVector>(
+        &mut self,
+        interval: i64,
+        time0: f64,
+    ) -> Result<(), ProtocolError> {
+        let per = V::Record::BYTES;
+        let per_part = (MAX_MESSAGE - PART_SLACK) / per * per;
         let records = std::mem::take(&mut self.records);
         let parts = records.len().div_ceil(per_part).max(1);
         for (part, chunk) in chunks(&records, per_part, parts).enumerate() {
@@ -145,6 +193,7 @@ impl<S: Sink> RunStream<S> {
                 part: part as u32,
                 parts: parts as u32,
                 records: ByteBuf::from(chunk.to_vec()),
+                dimension: V::DIMENSION,
             };
             self.data(interval as f64 * self.every, Body::CollisionBatch(body))?;
             self.batches += 1;
@@ -155,9 +204,16 @@ impl<S: Sink> RunStream<S> {
         Ok(())
     }
 
-    fn send_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Result<(), ProtocolError> {
-        if self.full_every > 1 {
-            let sums = super::cells::CellSums::of(s.pos, s.vel, self.box_side);
+    /// Sends a reduced snapshot where the format has them (2D) and full dumps are
+    /// sparser; true if the full dump is to be left out.
+    fn send_cells<V: WireVector>(
+        &mut self,
+        s: &EngineSnapshot<'_, V>,
+    ) -> Result<bool, ProtocolError> {
+        if self.full_every <= 1 {
+            return Ok(false);
+        }
+        if let Some(sums) = V::cells(s.pos, s.vel, self.box_side) {
             let body = Cells {
                 index: s.index,
                 time: s.time,
@@ -170,11 +226,18 @@ impl<S: Sink> RunStream<S> {
             };
             self.data(s.tau, Body::Cells(body))?;
             self.snapshots += 1;
-            if s.index.rem_euclid(self.full_every) != 0 {
-                return Ok(());
-            }
         }
-        let per_part = (MAX_MESSAGE - PART_SLACK) / blob::SNAPSHOT_BYTES_PER_PARTICLE;
+        Ok(s.index.rem_euclid(self.full_every) != 0)
+    }
+
+    fn send_snapshot<V: WireVector>(
+        &mut self,
+        s: &EngineSnapshot<'_, V>,
+    ) -> Result<(), ProtocolError> {
+        if self.send_cells(s)? {
+            return Ok(());
+        }
+        let per_part = (MAX_MESSAGE - PART_SLACK) / blob::snapshot_bytes_per_particle(V::DIMENSION);
         let n = s.pos.len();
         let parts = n.div_ceil(per_part).max(1);
         for part in 0..parts {
@@ -191,6 +254,7 @@ impl<S: Sink> RunStream<S> {
                 part: part as u32,
                 parts: parts as u32,
                 data: ByteBuf::from(blob::encode_snapshot(&s.pos[a..b], &s.vel[a..b])),
+                dimension: V::DIMENSION,
             };
             self.data(s.tau, Body::Snapshot(body))?;
             self.snapshots += 1;
@@ -235,23 +299,48 @@ fn wall_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
-impl<S: Sink> Observer for RunStream<S> {
-    fn on_collision(&mut self, c: &CollisionRecord) {
-        self.interval_collisions += 1;
-        if self.keep < 1.0 {
-            let u = (rand::Rng::next_u64(&mut self.sampler) >> 11) as f64 / (1u64 << 53) as f64;
-            if u >= self.keep {
-                return;
-            }
+impl<S: Sink> RunStream<S> {
+    /// Whether this collision's record is kept (a Bernoulli draw with the run start's
+    /// record probability).
+    fn kept(&mut self) -> bool {
+        if self.keep >= 1.0 {
+            return true;
         }
-        let time0 = self.last.map_or(0.0, |(_, t, _)| t);
-        WireRecord::from_engine(c, time0).write(&mut self.records);
+        let u = (rand::Rng::next_u64(&mut self.sampler) >> 11) as f64 / (1u64 << 53) as f64;
+        u < self.keep
     }
 
-    fn on_snapshot(&mut self, s: &EngineSnapshot<'_>) -> Control {
+    /// `Err` unless an engine of `V`'s dimension reports to this run.
+    fn same_dimension<V: WireVector>(&self) -> Result<(), ProtocolError> {
+        if V::DIMENSION == self.dimension {
+            return Ok(());
+        }
+        Err(ProtocolError::Encode(format!(
+            "a {}D engine reports to a run whose run start says dimension {}",
+            V::DIMENSION,
+            self.dimension
+        )))
+    }
+}
+
+impl<S: Sink, V: WireVector> Observer<V> for RunStream<S> {
+    fn on_collision(&mut self, c: &CollisionRecord<V>) {
+        if let Err(e) = self.same_dimension::<V>() {
+            self.failed.get_or_insert(e);
+            return;
+        }
+        self.interval_collisions += 1;
+        if self.kept() {
+            let time0 = self.last.map_or(0.0, |(_, t, _)| t);
+            V::record(c, time0).write(&mut self.records);
+        }
+    }
+
+    fn on_snapshot(&mut self, s: &EngineSnapshot<'_, V>) -> Control {
         let result = (|| {
+            self.same_dimension::<V>()?;
             if let Some((k, t, _)) = self.last {
-                self.flush_batch(k, t)?;
+                self.flush_batch::<V>(k, t)?;
             }
             self.send_snapshot(s)?;
             let elapsed = self.started.elapsed().as_secs_f64();
@@ -275,149 +364,5 @@ impl<S: Sink> Observer for RunStream<S> {
         } else {
             Control::Continue
         }
-    }
-}
-
-/// What a receiver saw of one run (of one producer: see [`super::ledger`]).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Audit {
-    seen: BTreeMap<u64, u64>,
-    /// Totals announced by the run's end, once received.
-    pub end: Option<RunEnd>,
-    /// Snapshot messages received (full parts and reduced snapshots).
-    pub snapshots: u64,
-    /// Collision-batch messages received.
-    pub batches: u64,
-    /// Messages dropped because their sequence number had arrived already.
-    pub duplicates: u64,
-    /// Of those, the ones whose bytes differed from the first arrival's.
-    pub conflicts: u64,
-    end_seq: Option<u64>,
-}
-
-impl Audit {
-    /// Records one data message (status messages are not audited); false if its
-    /// sequence number arrived before (a duplicate: counted, and to be dropped).
-    pub fn add(&mut self, header: &Header, body: &Body, message: &[u8]) -> bool {
-        if header.kind == Kind::Status {
-            return true;
-        }
-        let hash = message_hash(message);
-        if let Some(&first) = self.seen.get(&header.seq) {
-            self.duplicates += 1;
-            if first != hash {
-                self.conflicts += 1;
-            }
-            return false;
-        }
-        self.seen.insert(header.seq, hash);
-        match body {
-            Body::Snapshot(_) | Body::Cells(_) => self.snapshots += 1,
-            Body::CollisionBatch(_) => self.batches += 1,
-            Body::RunEnd(e) => {
-                self.end = Some(e.clone());
-                self.end_seq = Some(header.seq);
-            }
-            _ => {}
-        }
-        true
-    }
-
-    /// Whether sequence number `seq` arrived already.
-    pub fn has(&self, seq: u64) -> bool {
-        self.seen.contains_key(&seq)
-    }
-
-    /// How many distinct sequence numbers arrived (what this audit holds).
-    pub fn seen(&self) -> usize {
-        self.seen.len()
-    }
-
-    /// Sequence numbers below which every message should have arrived: the run end's,
-    /// or one past the highest seen.
-    fn top(&self) -> u64 {
-        self.end_seq
-            .or(self.seen.keys().next_back().map(|&s| s.saturating_add(1)))
-            .unwrap_or(0)
-    }
-
-    /// How many sequence numbers are missing below the run end (or the highest seen);
-    /// counted from what arrived, never by walking a declared range.
-    pub fn missing_count(&self) -> u64 {
-        let top = self.top();
-        top - self.seen.range(..top).count() as u64
-    }
-
-    /// The lowest missing sequence number, if any.
-    pub fn first_missing(&self) -> Option<u64> {
-        let top = self.top();
-        let mut want = 0;
-        for &s in self.seen.keys() {
-            if s >= top || s != want {
-                break;
-            }
-            want += 1;
-        }
-        (want < top).then_some(want)
-    }
-
-    /// Every message of the run arrived, but their contents disagree with the run
-    /// end's checksum or counts: damaged data, not a cut-off run.
-    pub fn corrupted(&self) -> bool {
-        self.end.is_some() && self.missing_count() == 0 && self.verdict().is_err()
-    }
-
-    /// What the audit dropped, for the verdict line: "3 duplicates dropped".
-    pub fn dropped(&self) -> Option<String> {
-        match (self.duplicates, self.conflicts) {
-            (0, _) => None,
-            (d, 0) => Some(format!("{d} duplicates dropped")),
-            (d, c) => Some(format!(
-                "{d} duplicates dropped ({c} with other bytes than the first copy)"
-            )),
-        }
-    }
-
-    /// The verdict as one line: "complete", or why not; with what was dropped.
-    pub fn line(&self) -> String {
-        let v = self.verdict().map_or_else(|e| e, |()| "complete".into());
-        match self.dropped() {
-            Some(d) => format!("{v}; {d}"),
-            None => v,
-        }
-    }
-
-    /// `Ok` if the run ended and every message before its end arrived intact.
-    pub fn verdict(&self) -> Result<(), String> {
-        let Some(end) = &self.end else {
-            return Err(format!(
-                "incomplete: no run end ({} messages seen)",
-                self.seen.len()
-            ));
-        };
-        if let Some(first) = self.first_missing() {
-            return Err(format!(
-                "{} messages missing (first seq {first})",
-                self.missing_count()
-            ));
-        }
-        let end_seq = self.end_seq.unwrap_or(0);
-        let sum = self
-            .seen
-            .range(..end_seq)
-            .fold(0, |a, (_, &h)| fold_checksum(a, h));
-        if sum != end.checksum {
-            return Err(format!(
-                "checksum differs: {sum:016x} received, run end says {:016x}",
-                end.checksum
-            ));
-        }
-        if (self.snapshots, self.batches) != (end.snapshots, end.batches) {
-            return Err(format!(
-                "counts differ: {} snapshots and {} batches received, run end says {} and {}",
-                self.snapshots, self.batches, end.snapshots, end.batches
-            ));
-        }
-        Ok(())
     }
 }

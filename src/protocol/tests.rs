@@ -1,12 +1,13 @@
 //! Codec tests: round trips, the pinned header layout, and every rejection path.
 
-use super::blob::{self, WireRecord};
+use super::blob::{self, Record, WireRecord};
 use super::*;
 use proptest::prelude::*;
 use serde_bytes::ByteBuf;
 
 fn header(kind: Kind) -> Header {
     Header {
+        version: VERSION_2D,
         kind,
         run: 7,
         producer: 0x0102_0304_0506_0708,
@@ -31,6 +32,7 @@ fn snapshot() -> Body {
         part: 0,
         parts: 1,
         data: ByteBuf::from(blob::encode_snapshot(&pos, &vel)),
+        dimension: 2,
     })
 }
 
@@ -46,7 +48,7 @@ fn header_layout_is_pinned() {
     )
     .expect("encode");
     assert_eq!(&bytes[0..4], b"GRAN");
-    assert_eq!(&bytes[4..6], &PROTOCOL_VERSION.to_le_bytes());
+    assert_eq!(&bytes[4..6], &1u16.to_le_bytes());
     assert_eq!(&bytes[6..8], &4u16.to_le_bytes());
     assert_eq!(&bytes[8..12], &7u32.to_le_bytes());
     assert_eq!(&bytes[12..20], &0x0102_0304_0506_0708u64.to_le_bytes());
@@ -57,23 +59,59 @@ fn header_layout_is_pinned() {
     assert_eq!(bytes.len(), HEADER_BYTES + 24);
 }
 
+/// A valid run start of run 1 (2D).
+pub(super) fn run_start() -> RunStart {
+    RunStart {
+        scene: "s".into(),
+        engine: "md".into(),
+        run: 1,
+        seed: 5,
+        particles: 2,
+        box_side: 10.0,
+        restitution: 0.9,
+        snapshot_every: 1.0,
+        collision_window: 5.0,
+        record_probability: 1.0,
+        software: "0.1.0".into(),
+        meta_json: "{}".into(),
+        dimension: 2,
+    }
+}
+
+/// A valid reduced snapshot (on the analysis grid).
+pub(super) fn cells() -> Body {
+    Body::Cells(Cells {
+        index: 2,
+        time: 1.5,
+        collisions: 10,
+        elastic: 0,
+        velocity_scale: 1.0,
+        particles: 2,
+        grid: blob::CELL_GRID as u32,
+        sums: ByteBuf::from(vec![
+            0u8;
+            blob::CELL_GRID * blob::CELL_GRID * blob::CELL_BYTES
+        ]),
+    })
+}
+
+/// A valid run end.
+pub(super) fn run_end() -> Body {
+    Body::RunEnd(RunEnd {
+        outcome: 0,
+        collisions: 9,
+        snapshots: 2,
+        batches: 1,
+        checksum: 77,
+        tc_fraction: 0.0,
+        diagnostic: String::new(),
+    })
+}
+
 /// One valid body of every kind (cells on the analysis grid).
-fn every_kind() -> Vec<Body> {
+pub(super) fn every_kind() -> Vec<Body> {
     vec![
-        Body::RunStart(RunStart {
-            scene: "s".into(),
-            engine: "md".into(),
-            run: 1,
-            seed: 5,
-            particles: 2,
-            box_side: 10.0,
-            restitution: 0.9,
-            snapshot_every: 1.0,
-            collision_window: 5.0,
-            record_probability: 1.0,
-            software: "0.1.0".into(),
-            meta_json: "{}".into(),
-        }),
+        Body::RunStart(run_start()),
         snapshot(),
         Body::CollisionBatch(CollisionBatch {
             interval: 4,
@@ -83,34 +121,15 @@ fn every_kind() -> Vec<Body> {
             part: 0,
             parts: 1,
             records: ByteBuf::from(vec![0u8; blob::RECORD_BYTES]),
+            dimension: 2,
         }),
         Body::Status(Status {
             collisions: 9,
             rate: 1e6,
             elapsed: 0.5,
         }),
-        Body::RunEnd(RunEnd {
-            outcome: 0,
-            collisions: 9,
-            snapshots: 2,
-            batches: 1,
-            checksum: 77,
-            tc_fraction: 0.0,
-            diagnostic: String::new(),
-        }),
-        Body::Cells(Cells {
-            index: 2,
-            time: 1.5,
-            collisions: 10,
-            elastic: 0,
-            velocity_scale: 1.0,
-            particles: 2,
-            grid: blob::CELL_GRID as u32,
-            sums: ByteBuf::from(vec![
-                0u8;
-                blob::CELL_GRID * blob::CELL_GRID * blob::CELL_BYTES
-            ]),
-        }),
+        run_end(),
+        cells(),
     ]
 }
 
@@ -131,7 +150,7 @@ fn snapshot_data_is_bit_identical_after_the_round_trip() {
     let Body::Snapshot(s) = snapshot() else {
         unreachable!()
     };
-    let (pos, vel) = blob::decode_snapshot(&s.data);
+    let (pos, vel) = s.points::<glam::DVec2>().expect("2D");
     assert_eq!(pos[1].y.to_bits(), 4.25f64.to_bits());
     assert_eq!(vel[1].x.to_bits(), 1e-300f64.to_bits());
 }

@@ -1,8 +1,11 @@
 //! MCAP recordings: writing messages as they arrive, reading them back.
 //!
 //! Owns: the recording format. One MCAP channel per key of an admitted message, every
-//! wire channel with the schema [`SCHEMA_NAME`] (the wire format version is in the name
-//! and in the file metadata), message encoding [`ENCODING`], zstd chunks; JSON channels
+//! wire channel with the schema of its wire format version, [`SCHEMA_NAME`] (v1, 2D runs)
+//! or [`SCHEMA_NAME_3D`] (v2, 3D runs: a channel has the version of its first message;
+//! each message's header says its own), message encoding [`ENCODING`], zstd chunks; the
+//! file metadata's `wire_format` stays 1 (the format of 2D runs, so a 2D recording is
+//! what it always was) and a 3D run's metadata record says `dimension` 3; JSON channels
 //! for analysis results ([`json`]); at most [`MAX_CHANNELS`] channels, and one more,
 //! [`rejected::TOPIC`], for every refused message with its key inside ([`rejected`]).
 //! Messages are stored as received: the payload is the wire message unchanged, so a
@@ -14,15 +17,20 @@ pub mod recover;
 pub mod rejected;
 pub mod scalars;
 
-use crate::protocol::PROTOCOL_VERSION;
+use crate::protocol::{VERSION_2D, VERSION_3D};
 use json::JsonKind;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::{BTreeMap, HashMap};
 use std::io::{Read, Seek, Write};
 
-/// Name of the schema every channel carries.
+/// Name of the schema of wire channels of 2D runs (wire format v1).
 pub const SCHEMA_NAME: &str = "gran-node.wire.v1";
+/// Name of the schema of wire channels of 3D runs (wire format v2).
+pub const SCHEMA_NAME_3D: &str = "gran-node.wire.v2";
+/// What the wire schemas say of themselves.
+const SCHEMA_ABOUT: &str =
+    "gran-node wire messages: 44-byte header then body; see README, Wire format";
 /// Message encoding of every channel (the gran-node wire format, see `protocol`).
 pub const ENCODING: &str = "x-gran-bincode";
 /// Bytes of MCAP framing allowed above [`crate::protocol::MAX_MESSAGE`] in one record.
@@ -40,7 +48,9 @@ pub enum RecordError {
     #[error("mcap: {0}")]
     Mcap(#[from] mcap::McapError),
     /// A file of another wire format version.
-    #[error("recording of wire format {found}, this build reads {PROTOCOL_VERSION}")]
+    #[error(
+        "recording of wire format {found}, this build reads {SCHEMA_NAME} and {SCHEMA_NAME_3D}"
+    )]
     Version {
         /// The version the file declares.
         found: String,
@@ -68,6 +78,8 @@ pub enum Channel {
 pub struct Recorder<W: Write + Seek> {
     writer: Writer<W>,
     schema: u16,
+    /// The v2 schema, added with the first channel of a 3D run.
+    schema_3d: Option<u16>,
     json_schemas: HashMap<JsonKind, u16>,
     channels: HashMap<String, u16>,
     sequence: HashMap<u16, u32>,
@@ -91,10 +103,9 @@ impl<W: Write + Seek> Recorder<W> {
             .profile("gran-node")
             .library(concat!("gran-node ", env!("CARGO_PKG_VERSION")))
             .create(w)?;
-        let about = "gran-node wire messages: 44-byte header then body; see README, Wire format";
-        let schema = writer.add_schema(SCHEMA_NAME, ENCODING, about.as_bytes())?;
+        let schema = writer.add_schema(SCHEMA_NAME, ENCODING, SCHEMA_ABOUT.as_bytes())?;
         let mut metadata = meta.clone();
-        metadata.insert("wire_format".into(), PROTOCOL_VERSION.to_string());
+        metadata.insert("wire_format".into(), VERSION_2D.to_string());
         metadata.insert("software".into(), env!("CARGO_PKG_VERSION").into());
         writer.write_metadata(&Metadata {
             name: "gran-node".into(),
@@ -103,6 +114,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(Self {
             writer,
             schema,
+            schema_3d: None,
             json_schemas: HashMap::new(),
             channels: HashMap::new(),
             sequence: HashMap::new(),
@@ -209,7 +221,7 @@ impl<W: Write + Seek> Recorder<W> {
             }
             None => {
                 let (schema, encoding) = match json {
-                    None => (self.schema, ENCODING),
+                    None => (self.wire_schema(data)?, ENCODING),
                     Some(kind) => (self.json_schema(kind)?, scalars::JSON),
                 };
                 let c = self
@@ -239,6 +251,24 @@ impl<W: Write + Seek> Recorder<W> {
         };
         *seq = seq.wrapping_add(1);
         Ok(self.writer.write_to_known_channel(&header, data)?)
+    }
+
+    /// The schema of a wire channel whose first message is `data`: v2 for a message of
+    /// wire format v2 (added on first use), else v1.
+    fn wire_schema(&mut self, data: &[u8]) -> Result<u16, RecordError> {
+        let v2 = data.get(..6).is_some_and(|h| {
+            h[..4] == crate::protocol::MAGIC && h[4..6] == VERSION_3D.to_le_bytes()
+        });
+        if !v2 {
+            return Ok(self.schema);
+        }
+        if let Some(id) = self.schema_3d {
+            return Ok(id);
+        }
+        let id = self
+            .writer
+            .add_schema(SCHEMA_NAME_3D, ENCODING, SCHEMA_ABOUT.as_bytes())?;
+        Ok(*self.schema_3d.insert(id))
     }
 
     /// The schema id of JSON channels of `kind`, added on first use.
@@ -379,7 +409,7 @@ fn check_channel(c: &mcap::Channel<'_>) -> Result<Channel, RecordError> {
     check_wire_channel(c).map(|()| Channel::Wire)
 }
 
-/// Refuses channels that are not gran-node wire messages of this version.
+/// Refuses channels that are not gran-node wire messages of a version this build reads.
 fn check_wire_channel(c: &mcap::Channel<'_>) -> Result<(), RecordError> {
     if c.message_encoding != ENCODING {
         return Err(RecordError::Foreign(format!(
@@ -388,7 +418,7 @@ fn check_wire_channel(c: &mcap::Channel<'_>) -> Result<(), RecordError> {
         )));
     }
     match &c.schema {
-        Some(s) if s.name == SCHEMA_NAME => Ok(()),
+        Some(s) if s.name == SCHEMA_NAME || s.name == SCHEMA_NAME_3D => Ok(()),
         Some(s) => Err(RecordError::Version {
             found: s.name.clone(),
         }),

@@ -3,10 +3,13 @@
 //! Foxglove can plot a run without knowing the wire format.
 //!
 //! Owns: the topic and content of those channels. Snapshots split into parts are
-//! summed part by part; the scalars are written once all parts have arrived.
+//! summed part by part; the scalars are written once all parts have arrived. 2D and 3D
+//! runs alike: T = <v^2>/d and a2 = d <v^4> / ((d + 2) <v^2>^2) - 1.
 
+use crate::protocol::blob::WireVector;
 use crate::protocol::keys::RunKey;
-use crate::protocol::{Header, Snapshot, blob};
+use crate::protocol::{Header, Snapshot};
+use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 
 /// Message encoding of the scalar channels.
@@ -23,6 +26,20 @@ struct Partial {
     seen: u64,
     s2: f64,
     s4: f64,
+}
+
+impl Partial {
+    /// Adds the velocities of part `s` (of `V`'s dimension); the dimension.
+    fn add<V: WireVector>(&mut self, s: &Snapshot) -> f64 {
+        let vel = s.points::<V>().map(|(_, v)| v).unwrap_or_default();
+        for v in &vel {
+            let v2 = v.length_squared();
+            self.s2 += v2;
+            self.s4 += v2 * v2;
+        }
+        self.seen += vel.len() as u64;
+        V::D as f64
+    }
 }
 
 /// Accumulates snapshot parts per run and yields finished scalar records.
@@ -43,13 +60,10 @@ impl Scalars {
                 ..Partial::default()
             };
         }
-        let (_, vel) = blob::decode_snapshot(&s.data);
-        for v in &vel {
-            let v2 = v.length_squared();
-            p.s2 += v2;
-            p.s4 += v2 * v2;
-        }
-        p.seen += vel.len() as u64;
+        let d = match s.dimension {
+            3 => p.add::<DVec3>(s),
+            _ => p.add::<DVec2>(s),
+        };
         if p.seen < u64::from(s.particles) {
             return None;
         }
@@ -57,7 +71,7 @@ impl Scalars {
         let (m2, m4) = (p.s2 / n, p.s4 / n);
         let v = serde_json::json!({
             "tau": h.tau, "time": s.time, "collisions": s.collisions,
-            "temperature": 0.5 * m2 * s.energy_scale, "a2": m4 / (2.0 * m2 * m2) - 1.0,
+            "temperature": m2 * s.energy_scale / d, "a2": d * m4 / ((d + 2.0) * m2 * m2) - 1.0,
             "elastic": s.elastic == 1,
         });
         self.open.remove(&copy);

@@ -107,6 +107,7 @@ fn started(mut r: RunAnalysis) -> RunAnalysis {
         record_probability: 1.0,
         software: "test".into(),
         meta_json: r#"{"density": 0.05}"#.into(),
+        dimension: 2,
     });
     r
 }

@@ -4,13 +4,17 @@
 //!
 //! Owns: the dump's fields — the channel, the header (producer and hashes as 16 hex
 //! digits), the body's counts, and an xxh3-64 of each decoded array: positions and stored
-//! velocities as f64 little-endian (x, y interleaved, particle order), collision records
-//! and cell sums as their bytes. At most [`MAX_LINES`] lines; a message that does not
-//! decode is a line with its error.
+//! velocities as f64 little-endian (x, y (, z) interleaved, particle order), collision
+//! records and cell sums as their bytes. A message of wire format v2 (a 3D run) has
+//! `"version": 2` and its run start `"dimension": 3`; v1 lines are as they always were.
+//! At most [`MAX_LINES`] lines; a message that does not decode is a line with its error.
 
+use crate::engine::Vector;
+use crate::protocol::blob::WireVector;
 use crate::protocol::keys::RunKey;
-use crate::protocol::{Body, blob, decode};
+use crate::protocol::{Body, Snapshot, VERSION_2D, decode};
 use crate::record::read;
+use glam::{DVec2, DVec3};
 use serde_json::{Value, json};
 use std::io::{Read, Write};
 use xxhash_rust::xxh3::xxh3_64;
@@ -22,28 +26,34 @@ fn hex(x: u64) -> String {
     format!("{x:016x}")
 }
 
-/// xxh3-64 of points as f64 little-endian, x then y of each.
-fn points_hash(p: &[glam::DVec2]) -> String {
+/// xxh3-64 of points as f64 little-endian, their components in order, point by point.
+fn points_hash<V: Vector>(p: &[V]) -> String {
     let b: Vec<u8> = p
         .iter()
-        .flat_map(|v| [v.x, v.y])
+        .flat_map(|v| v.as_slice().to_vec())
         .flat_map(f64::to_le_bytes)
         .collect();
     hex(xxh3_64(&b))
 }
 
+/// A snapshot's count and hashes, in `V`'s dimension (the snapshot's).
+fn snapshot_fields<V: WireVector>(s: &Snapshot) -> Value {
+    let (pos, vel) = s.points::<V>().unwrap_or_default();
+    json!({"index": s.index, "particles": s.particles, "first": s.first, "part": s.part,
+           "parts": s.parts, "n": pos.len(), "pos": points_hash(&pos), "vel": points_hash(&vel)})
+}
+
 fn body_fields(b: &Body) -> Value {
     match b {
+        Body::RunStart(s) if s.dimension != 2 => json!({"scene": s.scene, "engine": s.engine,
+            "particles": s.particles, "dimension": s.dimension}),
         Body::RunStart(s) => {
             json!({"scene": s.scene, "engine": s.engine, "particles": s.particles})
         }
-        Body::Snapshot(s) => {
-            let (pos, vel) = blob::decode_snapshot(&s.data);
-            json!({"index": s.index, "particles": s.particles, "first": s.first, "part": s.part,
-                   "parts": s.parts, "n": pos.len(), "pos": points_hash(&pos), "vel": points_hash(&vel)})
-        }
+        Body::Snapshot(s) if s.dimension == 3 => snapshot_fields::<DVec3>(s),
+        Body::Snapshot(s) => snapshot_fields::<DVec2>(s),
         Body::CollisionBatch(c) => json!({"interval": c.interval, "part": c.part, "parts": c.parts,
-            "records": c.records.len() / blob::RECORD_BYTES, "records_hash": hex(xxh3_64(&c.records))}),
+            "records": c.count(), "records_hash": hex(xxh3_64(&c.records))}),
         Body::Cells(c) => json!({"index": c.index, "grid": c.grid, "sums": hex(xxh3_64(&c.sums))}),
         Body::Status(s) => json!({"collisions": s.collisions}),
         Body::RunEnd(e) => json!({"outcome": e.outcome, "collisions": e.collisions,
@@ -68,8 +78,14 @@ pub fn dump(r: impl Read, mut out: impl Write) -> anyhow::Result<()> {
         }
         let line = match decode(&m.data) {
             Err(e) => json!({"topic": m.key, "error": e.to_string()}),
-            Ok((h, b)) => json!({"topic": m.key, "kind": h.kind.as_str(), "run": h.run,
-                "producer": hex(h.producer), "seq": h.seq, "tau": h.tau, "body": body_fields(&b)}),
+            Ok((h, b)) => {
+                let mut line = json!({"topic": m.key, "kind": h.kind.as_str(), "run": h.run,
+                    "producer": hex(h.producer), "seq": h.seq, "tau": h.tau, "body": body_fields(&b)});
+                if h.version != VERSION_2D {
+                    line["version"] = h.version.into();
+                }
+                line
+            }
         };
         writeln!(out, "{line}")?;
     }

@@ -6,7 +6,6 @@ pub mod export;
 pub mod record;
 pub mod replay;
 
-use crate::protocol::PROTOCOL_VERSION;
 use crate::record::recover;
 use anyhow::Context;
 use std::io::{BufReader, BufWriter};
@@ -49,8 +48,9 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
     let file = crate::node::open_recording(&a.input)?;
     let i = recover::info(BufReader::new(file)).with_context(|| a.input.display().to_string())?;
     println!(
-        "{}: {size} bytes, wire format v{PROTOCOL_VERSION}",
-        a.input.display()
+        "{}: {size} bytes, wire format {}",
+        a.input.display(),
+        versions(&i.ledger)
     );
     println!(
         "{} messages, {} payload bytes, {} channels",
@@ -63,8 +63,10 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
         let (t0, t1) = r.tau.unwrap_or((0.0, 0.0));
         let kinds: Vec<String> = r.kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
         let mut verdict = r.audit.line();
-        if c.start.is_none() {
-            verdict = format!("no run start; {verdict}");
+        match &c.start {
+            None => verdict = format!("no run start; {verdict}"),
+            Some(s) if s.dimension != 2 => verdict = format!("{}D; {verdict}", s.dimension),
+            Some(_) => {}
         }
         println!(
             "run {}/{}/{} (producer {:016x}): tau {t0} to {t1}, {}; {verdict}",
@@ -110,6 +112,21 @@ pub fn info(a: &InfoArgs) -> anyhow::Result<ExitCode> {
         anyhow::bail!("{}: {r}: not valid wire messages", a.input.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The wire format versions of the runs of a recording: "v1" (2D runs only, or none),
+/// "v2" (3D only) or "v1 and v2".
+fn versions(ledger: &crate::protocol::ledger::Ledger<recover::RunInfo>) -> String {
+    let found: std::collections::BTreeSet<u16> = ledger
+        .copies()
+        .filter_map(|(_, c)| c.start.as_ref())
+        .filter_map(|s| crate::protocol::version_for(s.dimension))
+        .collect();
+    let v: Vec<String> = found.iter().map(|v| format!("v{v}")).collect();
+    match v.is_empty() {
+        true => format!("v{}", crate::protocol::VERSION_2D),
+        false => v.join(" and "),
+    }
 }
 
 /// Rewrites the readable part of a damaged recording into a complete one.

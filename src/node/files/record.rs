@@ -10,7 +10,9 @@
 //! acknowledgement or result of a run it saw, onto its key's channel (while the
 //! channel bound allows); anything refused — a foreign key, a rejected message, a key
 //! beyond the bound — onto the one rejected channel with its key inside, counted and
-//! named on one line. Nothing is lost, and no key sizes the file.
+//! named on one line. Nothing is lost, and no key sizes the file. 3D runs (wire format
+//! v2) are recorded as 2D ones are: their channels have the v2 schema, their run
+//! metadata says `dimension` 3, and their scalars are those of three dimensions.
 
 use crate::bus::listen::{Handler, Judged, Options, drive};
 use crate::bus::transport::{Mode, TransportArgs};
@@ -187,11 +189,15 @@ impl Handler for Rec<'_> {
         self.last_tau.insert(rk.clone(), h.tau);
         match b {
             Body::RunStart(st) => {
-                let meta = BTreeMap::from([
+                let mut meta = BTreeMap::from([
                     ("scene".to_string(), st.meta_json.clone()),
                     ("software".to_string(), st.software.clone()),
                     ("producer".to_string(), format!("{:016x}", h.producer)),
                 ]);
+                if st.dimension != 2 {
+                    // A 3D run (wire format v2); 2D runs' metadata is as it always was.
+                    meta.insert("dimension".into(), st.dimension.to_string());
+                }
                 let name = format!("run {}/{}/{}", rk.scene, rk.engine, rk.run);
                 let r = self.rec.metadata(&name, meta);
                 self.named(r)

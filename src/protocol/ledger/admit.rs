@@ -73,7 +73,7 @@ impl<T: Tally> Ledger<T> {
             }
             return Admission::quiet(Outcome::Duplicate);
         }
-        if let Err(why) = fits(check, &b, self.held) {
+        if let Err(why) = fits(check, (&h, &b), self.held) {
             return self.reject(key, refuse(why));
         }
         if self.audited >= MAX_AUDITED {
@@ -101,6 +101,9 @@ impl<T: Tally> Ledger<T> {
             copy.start = Some(s.clone());
         }
         copy.tally.take(&h, &b);
+        if line.is_none() {
+            line = copy.tally.remark();
+        }
         let held = copy.tally.held();
         self.held = held_before - copy.held + held;
         copy.held = held;
@@ -299,9 +302,9 @@ fn names_its_key(s: &RunStart, rk: &RunKey) -> Result<(), String> {
 
 /// Whether a decoded message fits its copy: its run start's bounds, and the budget of
 /// held snapshot bytes for a snapshot that has to wait or be joined.
-fn fits<T: Tally>(copy: &Copy<T>, b: &Body, held: usize) -> Result<(), String> {
+fn fits<T: Tally>(copy: &Copy<T>, (h, b): (&Header, &Body), held: usize) -> Result<(), String> {
     if let Some(bounds) = &copy.bounds {
-        bounds.check(b)?;
+        bounds.check(h, b)?;
     }
     if let Body::Snapshot(s) = b {
         let waits = copy.start.is_none() || s.parts > 1;
