@@ -35,3 +35,4 @@ mod trust_bus;
 pub mod two_hosts;
 mod util;
 pub mod wire;
+mod wire3d;
