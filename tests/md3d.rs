@@ -9,8 +9,8 @@ use glam::DVec3;
 use gran_node::config;
 use gran_node::engine::dsmc::{Dsmc3, Model};
 use gran_node::engine::md::{Md3, MdParams, Outcome, RunReport};
-use gran_node::theory::Dim;
 use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot};
+use gran_node::theory::Dim;
 
 /// What the 3D tests keep of a run.
 #[derive(Default)]
@@ -160,7 +160,10 @@ pub fn hcs_zeta_a2(snaps: &[[f64; 7]]) -> (f64, f64) {
     let tau: Vec<f64> = hcs.iter().map(|s| s[0]).collect();
     let ln_t: Vec<f64> = hcs.iter().map(|s| s[3].ln()).collect();
     let zeta = -0.5 * crate::util::slope(&tau, &ln_t);
-    (zeta, hcs.iter().map(|s| s[4]).sum::<f64>() / hcs.len() as f64)
+    (
+        zeta,
+        hcs.iter().map(|s| s[4]).sum::<f64>() / hcs.len() as f64,
+    )
 }
 
 #[test]
@@ -196,9 +199,15 @@ fn md_and_dsmc_cool_alike_below_l_c_and_near_the_sonine_values() {
     // MD against the Boltzmann equation: within 3 combined SE (zeta per collision and a2
     // do not see g0 in Enskog's theory; velocity correlations at n = 0.05 are below it).
     let zs = (zm_se * zm_se + zb_se * zb_se).sqrt();
-    assert!((zm - zb).abs() < 3.0 * zs, "zeta MD {zm} vs DSMC {zb} (SE {zs})");
+    assert!(
+        (zm - zb).abs() < 3.0 * zs,
+        "zeta MD {zm} vs DSMC {zb} (SE {zs})"
+    );
     let asd = (am_se * am_se + ab_se * ab_se).sqrt();
-    assert!((am - ab).abs() < 3.0 * asd, "a2 MD {am} vs DSMC {ab} (SE {asd})");
+    assert!(
+        (am - ab).abs() < 3.0 * asd,
+        "a2 MD {am} vs DSMC {ab} (SE {asd})"
+    );
     // The first Sonine values: zeta per actual collision 0.063103, a2 = -0.01456; the
     // second Sonine approximation moves them by -0.04 % and -0.0011, so each band is the
     // statistics (3 SE) plus that truncation.
@@ -206,11 +215,104 @@ fn md_and_dsmc_cool_alike_below_l_c_and_near_the_sonine_values() {
     let a2 = d.a2_vne(0.9);
     let zeta = d.zeta_eff(0.9, a2);
     for (z, se) in [(zm, zm_se), (zb, zb_se)] {
-        assert!((z - zeta).abs() < 3.0 * se + 3e-5, "zeta {z} vs first Sonine {zeta}");
+        assert!(
+            (z - zeta).abs() < 3.0 * se + 3e-5,
+            "zeta {z} vs first Sonine {zeta}"
+        );
     }
     for (a, se) in [(am, am_se), (ab, ab_se)] {
-        assert!((a - a2).abs() < 3.0 * se + 1.2e-3, "a2 {a} vs first Sonine {a2}");
+        assert!(
+            (a - a2).abs() < 3.0 * se + 1.2e-3,
+            "a2 {a} vs first Sonine {a2}"
+        );
     }
     // And not the lowest order (1 - alpha^2)/3 = 0.063333, 4 SE or more away.
-    assert!((zm - d.zeta0(0.9)).abs() > 3.0 * zm_se, "MD zeta {zm} is the lowest order");
+    assert!(
+        (zm - d.zeta0(0.9)).abs() > 3.0 * zm_se,
+        "MD zeta {zm} is the lowest order"
+    );
+}
+
+/// Two reduced 3D scenes (MD and DSMC: 3d-small-hcs to tau 6, 2 runs) in `dir`.
+fn quick_scenes(dir: &std::path::Path) -> [std::path::PathBuf; 2] {
+    let text = std::fs::read_to_string(repo("nodes/3d-small-hcs.toml")).expect("scene");
+    let md = text
+        .replace("tau_max = 30.0", "tau_max = 6.0")
+        .replace("runs = 10", "runs = 2")
+        .replace("name = \"3d-small-hcs\"", "name = \"q3-md\"");
+    let dsmc = md
+        .replace("name = \"q3-md\"", "name = \"q3-dsmc\"")
+        .replace("engine = \"md\"", "engine = \"dsmc\"");
+    let paths = [dir.join("q3-md.toml"), dir.join("q3-dsmc.toml")];
+    std::fs::write(&paths[0], md).expect("write");
+    std::fs::write(&paths[1], dsmc).expect("write");
+    paths
+}
+
+#[test]
+fn three_d_scenes_run_end_to_end_on_the_bus_and_offline() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let [md, dsmc] = quick_scenes(dir.path());
+    let out = dir.path().join("bus");
+    let o = crate::procs::bin()
+        .args(["run", md.to_str().unwrap(), dsmc.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let said = format!("{}{err}", String::from_utf8_lossy(&o.stdout));
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("4 completed, 0 collapsed, 0 failed"),
+        "{said}"
+    );
+    // Every run is whole in the recording, as version 2 of the wire format.
+    let info = crate::procs::bin()
+        .args(["info"])
+        .arg(out.join("recording.mcap"))
+        .output()
+        .expect("info");
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert_eq!(text.matches("; 3D; complete").count(), 4, "{text}");
+    let msgs = crate::procs::read_all(&out.join("recording.mcap"));
+    let data: Vec<_> = msgs
+        .iter()
+        .filter(|m| m.key.starts_with("gran/data/"))
+        .collect();
+    assert!(data.len() >= 4 * 14, "{} data messages", data.len());
+    for m in &data {
+        let version = u16::from_le_bytes([m.data[4], m.data[5]]);
+        assert_eq!(version, 2, "{}", m.key);
+    }
+    // Offline, the same scenes write their per-snapshot rows; T at tau = 6 is Haff's
+    // with the first Sonine zeta (one run of 4556 spheres: sd of T about 1.2 %; 4 %).
+    let off = dir.path().join("offline");
+    for (engine, scene) in [("md", &md), ("dsmc", &dsmc)] {
+        let o = crate::procs::bin()
+            .args([
+                engine,
+                "--offline",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--out",
+            ])
+            .arg(&off)
+            .output()
+            .expect(engine);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let name = if engine == "md" { "q3-md" } else { "q3-dsmc" };
+        let csv = std::fs::read_to_string(off.join(name).join(engine).join("run-0.csv"))
+            .expect("run-0.csv");
+        let last = csv.lines().last().expect("rows");
+        let f: Vec<f64> = last
+            .split(',')
+            .map(|x| x.parse().expect("number"))
+            .collect();
+        let haff = (-2.0 * Dim::Three.zeta_eff(0.9, Dim::Three.a2_vne(0.9)) * f[0]).exp();
+        assert!(
+            (f[3] / haff - 1.0).abs() < 0.04,
+            "{engine}: T {} vs {haff}",
+            f[3]
+        );
+    }
 }

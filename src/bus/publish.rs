@@ -237,7 +237,7 @@ pub fn run_start(scene: &Scene, engine: EngineKind, k: u32) -> RunStart {
         software: env!("CARGO_PKG_VERSION").into(),
         meta_json: meta.to_json(),
         // Scenes are 2D; a 3D run's start says 3 (wire format v2).
-        dimension: 2,
+        dimension: scene.dimension.d() as u8,
     }
 }
 

@@ -9,10 +9,10 @@ use crate::bus::publish;
 use crate::config::{Dimension, EngineKind, Scene};
 use crate::engine::dsmc::{DsmcCore, DsmcReport, Model, Outcome};
 use crate::engine::{Observer, Vector};
-use glam::{DVec2, DVec3};
 use crate::node::engines::md::{Both, Collector};
 use crate::node::progress;
 use anyhow::Context;
+use glam::{DVec2, DVec3};
 use serde::Serialize;
 use std::path::Path;
 use std::process::ExitCode;
@@ -86,7 +86,7 @@ fn run_one(
 ) -> anyhow::Result<()> {
     match scene.dimension {
         Dimension::Two => run_in::<DVec2>(scene, k, out, bus),
-        Dimension::Three => anyhow::bail!("3D: pending wire v2 ({})", std::any::type_name::<DVec3>()),
+        Dimension::Three => run_in::<DVec3>(scene, k, out, bus),
     }
 }
 

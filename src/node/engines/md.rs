@@ -135,9 +135,7 @@ fn run_one(
 ) -> anyhow::Result<bool> {
     match scene.dimension {
         Dimension::Two => run_in::<DVec2>(scene, k, out, bus),
-        Dimension::Three => {
-            anyhow::bail!("3D: pending wire v2 ({})", std::any::type_name::<DVec3>())
-        }
+        Dimension::Three => run_in::<DVec3>(scene, k, out, bus),
     }
 }
 
