@@ -177,13 +177,15 @@ fn md_and_dsmc_cool_alike_below_l_c_and_near_the_sonine_values() {
         let (rec, report) = run3(sc.md_params(k));
         assert_eq!(report.outcome, Outcome::Completed);
         let (z, a) = hcs_zeta_a2(&rec.snaps);
-        (md.0.push(z), md.1.push(a));
+        md.0.push(z);
+        md.1.push(a);
         let mut rec = Rec3::default();
         let mut dsmc = Dsmc3::new(dsmc_scene.dsmc_params(k));
         assert_eq!(dsmc.model().0, Model::Homogeneous, "{}", dsmc.model().1);
         dsmc.run(&mut rec);
         let (z, a) = hcs_zeta_a2(&rec.snaps);
-        (bz.0.push(z), bz.1.push(a));
+        bz.0.push(z);
+        bz.1.push(a);
     }
     let (zm, zm_se) = mean_se(&md.0);
     let (zb, zb_se) = mean_se(&bz.0);

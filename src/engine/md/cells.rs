@@ -402,7 +402,7 @@ mod tests {
         for axis in 0..3 {
             for up in [true, false] {
                 check(&mut g, 1 << 20 | 4 << 10 | 2, Dir { axis, up });
-                check(&mut g, 4 << 20 | 0 << 10 | 4, Dir { axis, up });
+                check(&mut g, 4 << 20 | 4, Dir { axis, up });
             }
         }
         assert_eq!(g.block(0).len(), 27);
