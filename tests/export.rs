@@ -1,4 +1,5 @@
-//! `gran-node export`: H5MD and extended XYZ read back by h5py and ASE, and the rules
+//! `gran-node export`: H5MD and extended XYZ read back by h5py and ASE, GSD by gsd,
+//! MDAnalysis, freud and OVITO, of a 2D and of a real 3D run; and the rules
 //! (one file per run, reduced snapshots skipped and counted, tau ranges, an output that
 //! is the input refused).
 
@@ -70,6 +71,78 @@ fn every_format_reads_back_in_the_fields_tools_with_the_recorded_values() {
         String::from_utf8_lossy(&check.stdout),
         String::from_utf8_lossy(&check.stderr)
     );
+}
+
+/// A small 3D MD scene (3d-small-hcs at L = 6 lambda_H: 985 spheres, tau -1 to 3, one run)
+/// in `dir`, run for real with `gran-node run` (engine and recorder on the bus): the
+/// recording.
+#[cfg(feature = "h5md")]
+fn spheres_recording(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo("nodes/3d-small-hcs.toml")).expect("scene");
+    let scene = text
+        .replace("name = \"3d-small-hcs\"", "name = \"x3\"")
+        .replace("box_mfp = 10.0", "box_mfp = 6.0")
+        .replace("warmup_tau = 5.0", "warmup_tau = 1.0")
+        .replace("tau_max = 30.0", "tau_max = 3.0")
+        .replace("runs = 10", "runs = 1");
+    let path = dir.join("x3.toml");
+    std::fs::write(&path, scene).expect("write");
+    let out = dir.join("bus");
+    let o = bin()
+        .arg("run")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run");
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success() && said.contains("1 completed"), "{said}");
+    out.join("recording.mcap")
+}
+
+/// A real 3D run exports to GSD, H5MD and extended XYZ, and gsd, MDAnalysis, freud, OVITO,
+/// h5py and ASE read back the spheres the recording holds (the Python package decodes
+/// them independently).
+#[cfg(feature = "h5md")]
+#[test]
+fn a_3d_run_exports_to_every_format_and_reads_back_in_the_fields_tools() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let rec = spheres_recording(dir.path());
+    let out = |ext: &str| dir.path().join(format!("x3.{ext}"));
+    for (format, ext) in [("h5md", "h5"), ("extxyz", "xyz"), ("gsd", "gsd")] {
+        let o = export(&[
+            rec.as_os_str(),
+            "--format".as_ref(),
+            format.as_ref(),
+            "--out".as_ref(),
+            out(ext).as_os_str(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{format}: {err}");
+        assert!(
+            err.contains("of 1 runs") && err.contains(" 0 refused messages"),
+            "{err}"
+        );
+    }
+    let check = std::process::Command::new("python3")
+        .arg(repo("tests/python/check_export_3d.py"))
+        .arg(&rec)
+        .arg("x3")
+        .args([out("h5"), out("xyz"), out("gsd")])
+        .env("PYTHONPATH", repo("python"))
+        .output()
+        .expect("python3 (.ci/run installs h5py, ase, gsd, MDAnalysis, freud and ovito)");
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(
+        check.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    eprintln!("check_export_3d: {said}");
 }
 
 /// Writes every message of a stream into a recording.

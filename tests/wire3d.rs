@@ -390,7 +390,7 @@ fn analysed(out: &Path, stderr: &str) {
 }
 
 #[test]
-fn the_analyzer_and_export_take_the_2d_run_and_say_one_line_of_the_3d_one() {
+fn the_analyzer_takes_the_2d_run_and_says_one_line_of_the_3d_one_and_export_takes_both() {
     let (dir, file) = mixed();
     let out = dir.path().join("analysis");
     let o = bin()
@@ -413,22 +413,28 @@ fn the_analyzer_and_export_take_the_2d_run_and_say_one_line_of_the_3d_one() {
         .output()
         .expect("export");
     let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "a refused run: {err}");
-    let lines = lines_with(&err, "balls");
-    assert_eq!(lines.len(), 1, "{err}");
+    assert!(o.status.success(), "{err}");
     assert!(
-        lines[0].contains("export of 3D runs is not supported yet"),
+        err.contains("of 2 runs") && err.contains(" 0 refused messages"),
         "{err}"
     );
-    assert!(
-        err.contains("refused messages") && err.contains(" 0 refused messages"),
-        "{err}"
-    );
-    let written: Vec<_> = std::fs::read_dir(&xyz)
+    let mut written: Vec<_> = std::fs::read_dir(&xyz)
         .expect("xyz")
-        .map(|e| e.expect("e").file_name())
+        .map(|e| e.expect("e").file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(written.len(), 1, "the 2D run only: {written:?}");
+    written.sort();
+    assert_eq!(written, ["balls-md-run-0.xyz", "flat-md-run-0.xyz"]);
+    // The 3D run's frames are spheres in the cube, the 2D one's disks in the square.
+    let balls = std::fs::read_to_string(xyz.join(&written[0])).expect("3D file");
+    let flat = std::fs::read_to_string(xyz.join(&written[1])).expect("2D file");
+    assert!(
+        balls.contains("Lattice=\"20.0 0 0 0 20.0 0 0 0 20.0\"")
+            && balls.contains("pbc=\"T T T\"")
+            && !balls.contains("pbc=\"T T F\""),
+        "{}",
+        &balls[..300]
+    );
+    assert!(flat.contains("pbc=\"T T F\"") && !flat.contains("pbc=\"T T T\""));
 }
 
 #[test]

@@ -1,18 +1,20 @@
 //! GSD files (HOOMD-blue's format; OVITO, MDAnalysis, freud and HOOMD read it): one frame
-//! per full snapshot, 2D natively.
+//! per full snapshot, 2D or 3D natively.
 //!
 //! Owns: the container (GSD file layer 2.1, little-endian: a 256-byte header, data chunks
 //! packed back to back, then the namelist and the index, which the header points to when
 //! the file is finished) and the frame layout (HOOMD schema 1.4): every frame holds
-//! `configuration/{step,dimensions,box}` (step = binary collisions, dimensions 2, box
-//! [L, L, 0, 0, 0, 0]), `particles/{N,types,typeid,diameter,position,velocity}` (one type
-//! `A`, diameter 1 = sigma, positions shifted to the box centred on 0 as HOOMD's box is,
-//! z = 0; float32 as the schema says) and `log/{tau,time,temperature,a2}` (float64) and
+//! `configuration/{step,dimensions,box}` (step = binary collisions; disks: dimensions 2,
+//! box [L, L, 0, 0, 0, 0]; spheres: dimensions 3, box [L, L, L, 0, 0, 0]),
+//! `particles/{N,types,typeid,diameter,position,velocity}` (one type `A`, diameter 1 =
+//! sigma, positions shifted to the box centred on 0 as HOOMD's box is, z = 0 for disks;
+//! float32 as the schema says) and `log/{tau,time,temperature,a2}` (float64) and
 //! `log/contact_count` and `log/contact_pair` (uint32: how many pairs are in contact, and
 //! their ids, 2 per row; one row of u32::MAX when there are none; see
 //! [`super::contacts`]).
 
 use super::Frame;
+use crate::engine::Vector;
 use anyhow::Context;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -113,8 +115,10 @@ impl Gsd {
     }
 
     /// Appends one frame.
-    pub fn push(&mut self, f: &Frame) -> anyhow::Result<()> {
-        let (l, n) = (self.box_side, f.pos.len());
+    pub fn push<V: Vector>(&mut self, f: &Frame<V>) -> anyhow::Result<()> {
+        let (l, n, d) = (self.box_side, f.pos.len(), V::D);
+        // Component k of a point, 0 beyond the dimension.
+        let at = |p: &V, k: usize| if k < d { p[k] } else { 0.0 };
         let le32 = |v: &mut Vec<u8>, x: f64| v.extend_from_slice(&(x as f32).to_le_bytes());
         self.chunk(
             "configuration/step",
@@ -123,28 +127,29 @@ impl Gsd {
             1,
             &f.collisions.to_le_bytes(),
         )?;
-        self.chunk("configuration/dimensions", Type::U8, 1, 1, &[2])?;
+        self.chunk("configuration/dimensions", Type::U8, 1, 1, &[d as u8])?;
         let mut b = Vec::with_capacity(24);
-        for x in [l, l, 0.0, 0.0, 0.0, 0.0] {
+        let lz = if d == 3 { l } else { 0.0 };
+        for x in [l, l, lz, 0.0, 0.0, 0.0] {
             le32(&mut b, x);
         }
         self.chunk("configuration/box", Type::F32, 6, 1, &b)?;
         self.chunk("particles/N", Type::U32, 1, 1, &(n as u32).to_le_bytes())?;
         self.chunk("particles/types", Type::I8, 1, 2, b"A\0")?;
         self.chunk("particles/typeid", Type::U32, n as u64, 1, &vec![0; 4 * n])?;
-        let mut d = Vec::with_capacity(4 * n);
-        (0..n).for_each(|_| le32(&mut d, 1.0));
-        self.chunk("particles/diameter", Type::F32, n as u64, 1, &d)?;
+        let mut diameter = Vec::with_capacity(4 * n);
+        (0..n).for_each(|_| le32(&mut diameter, 1.0));
+        self.chunk("particles/diameter", Type::F32, n as u64, 1, &diameter)?;
         let mut p = Vec::with_capacity(12 * n);
         for r in &f.pos {
-            [r.x - 0.5 * l, r.y - 0.5 * l, 0.0]
-                .into_iter()
+            (0..3)
+                .map(|k| if k < d { r[k] - 0.5 * l } else { 0.0 })
                 .for_each(|x| le32(&mut p, x));
         }
         self.chunk("particles/position", Type::F32, n as u64, 3, &p)?;
         let mut v = Vec::with_capacity(12 * n);
         for u in &f.vel {
-            [u.x, u.y, 0.0].into_iter().for_each(|x| le32(&mut v, x));
+            (0..3).map(|k| at(u, k)).for_each(|x| le32(&mut v, x));
         }
         self.chunk("particles/velocity", Type::F32, n as u64, 3, &v)?;
         for (name, x) in [

@@ -1,7 +1,8 @@
 //! H5MD files (de Buyl et al., Comput. Phys. Commun. 185, 1546 (2014), version 1.1).
 //!
 //! Owns: the layout of one run in one file — `h5md` (version, author, creator),
-//! `particles/all/box` (dimension 2, periodic boundaries, edges L L), time series
+//! `particles/all/box` (dimension d = 2 or 3 as the run start says, d periodic boundaries,
+//! d edges L; position and velocity values N x d a frame), time series
 //! `particles/all/{position,velocity}` and `observables/{tau,temperature,a2}` as groups
 //! of `step` (binary collisions), `time` and `value`, grown by one frame at a time, each
 //! `value` and `time` with its H5MD `unit` attribute (sigma = m = 1, T(0) = 1, so times
@@ -10,6 +11,7 @@
 //! the scene in `parameters` (attributes, and the run start's scene JSON).
 
 use super::Frame;
+use crate::engine::Vector;
 use crate::protocol::RunStart;
 use anyhow::Context;
 use hdf5::types::VarLenUnicode;
@@ -34,6 +36,8 @@ pub struct H5md {
     tau: Series,
     contacts: Dataset,
     n: usize,
+    /// The dimension.
+    d: usize,
     frames: usize,
 }
 
@@ -86,11 +90,11 @@ fn bare_series(g: &Group, shape: &[usize]) -> anyhow::Result<Series> {
 }
 
 impl Series {
-    fn push(
+    fn push<V>(
         &self,
         k: usize,
-        f: &Frame,
-        flat: Option<(&[f64], usize)>,
+        f: &Frame<V>,
+        flat: Option<(&[f64], usize, usize)>,
         scalar: f64,
     ) -> anyhow::Result<()> {
         self.step.resize(k + 1)?;
@@ -99,9 +103,9 @@ impl Series {
         self.time.resize(k + 1)?;
         self.time.write_slice(&[f.time][..], k..k + 1)?;
         match flat {
-            Some((v, n)) => {
-                self.value.resize((k + 1, n, 2))?;
-                let a = ndarray::ArrayView2::from_shape((n, 2), v)?;
+            Some((v, n, d)) => {
+                self.value.resize((k + 1, n, d))?;
+                let a = ndarray::ArrayView2::from_shape((n, d), v)?;
                 self.value.write_slice(a, (k, .., ..))?;
             }
             None => {
@@ -130,26 +134,27 @@ impl H5md {
             attr_str(&creator, "version", env!("CARGO_PKG_VERSION"))?;
             let all = file.create_group("particles")?.create_group("all")?;
             let bx = all.create_group("box")?;
+            let d = usize::from(start.dimension);
             bx.new_attr::<i32>()
                 .shape(())
                 .create("dimension")?
-                .write_scalar(&2)?;
-            let periodic = [text("periodic")?, text("periodic")?];
+                .write_scalar(&i32::from(start.dimension))?;
+            let periodic = vec![text("periodic")?; d];
             bx.new_attr::<VarLenUnicode>()
-                .shape(2)
+                .shape(d)
                 .create("boundary")?
                 .write(&periodic)?;
             let l = start.box_side;
-            let edges = bx.new_dataset::<f64>().shape(2).create("edges")?;
-            edges.write(&[l, l])?;
+            let edges = bx.new_dataset::<f64>().shape(d).create("edges")?;
+            edges.write(&vec![l; d])?;
             attr_str(&edges, "unit", "sigma")?;
             let n = start.particles as usize;
             let obs = file.create_group("observables")?;
             let params = file.create_group("parameters")?;
             Self::scene(&params, start, engine)?;
             Ok(Self {
-                position: series(&all.create_group("position")?, &[n, 2], "sigma")?,
-                velocity: series(&all.create_group("velocity")?, &[n, 2], "sigma t0-1")?,
+                position: series(&all.create_group("position")?, &[n, d], "sigma")?,
+                velocity: series(&all.create_group("velocity")?, &[n, d], "sigma t0-1")?,
                 temperature: series(&obs.create_group("temperature")?, &[], "T0")?,
                 a2: series(&obs.create_group("a2")?, &[], "1")?,
                 tau: series(&obs.create_group("tau")?, &[], "1")?,
@@ -161,6 +166,7 @@ impl H5md {
                     .create("value")?,
                 file,
                 n,
+                d,
                 frames: 0,
             })
         };
@@ -194,13 +200,20 @@ impl H5md {
         Ok(())
     }
 
-    /// Appends one frame.
-    pub fn push(&mut self, f: &Frame) -> anyhow::Result<()> {
+    /// Appends one frame (of the run start's dimension).
+    pub fn push<V: Vector>(&mut self, f: &Frame<V>) -> anyhow::Result<()> {
+        anyhow::ensure!(V::D == self.d, "a {}D frame in a {}D file", V::D, self.d);
         let k = self.frames;
-        let flat = |v: &[glam::DVec2]| v.iter().flat_map(|p| [p.x, p.y]).collect::<Vec<f64>>();
+        let flat = |v: &[V]| {
+            v.iter()
+                .flat_map(|p| p.as_slice().iter().copied())
+                .collect::<Vec<f64>>()
+        };
         let (pos, vel) = (flat(&f.pos), flat(&f.vel));
-        self.position.push(k, f, Some((&pos, self.n)), 0.0)?;
-        self.velocity.push(k, f, Some((&vel, self.n)), 0.0)?;
+        self.position
+            .push(k, f, Some((&pos, self.n, self.d)), 0.0)?;
+        self.velocity
+            .push(k, f, Some((&vel, self.n, self.d)), 0.0)?;
         self.temperature.push(k, f, None, f.temperature)?;
         self.a2.push(k, f, None, f.a2)?;
         self.tau.push(k, f, None, f.tau)?;

@@ -5,8 +5,9 @@
 //! applied), T and a2 of each frame — filtered by scene, run and tau, with every message
 //! checked against its run start; and the writers ([`gsd`], [`h5md`], [`extxyz`]), with the pairs in contact of each
 //! frame ([`contacts`]). Reduced
-//! snapshots (per-cell sums only) have no particles and are counted as skipped. 3D runs
-//! (wire format v2) are not exported yet: each is refused with one line.
+//! snapshots (per-cell sums only) have no particles and are counted as skipped. Runs of
+//! both dimensions are exported (disks, wire format v1, and spheres, v2: 3D runs send no
+//! reduced snapshots), by the same code written once over the dimension ([`Point`]).
 
 pub mod contacts;
 pub mod extxyz;
@@ -15,12 +16,14 @@ pub mod gsd;
 pub mod h5md;
 
 use crate::analysis::fields::snapshot_stats;
+use crate::engine::Vector;
+use crate::protocol::blob::WireVector;
 use crate::protocol::keys::RunKey;
 use crate::protocol::ledger::{Bounds, Ledger};
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Kind, RunStart, Snapshot, decode};
 use crate::record::{RecordError, read};
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Read;
 
@@ -28,9 +31,10 @@ use std::io::Read;
 /// together; an older unfinished one is dropped and counted).
 const OPEN: usize = 2;
 
-/// One exported frame: a whole full snapshot, in particle-id order, real units.
+/// One exported frame: a whole full snapshot, in particle-id order, real units; of
+/// disks (`DVec2`) or spheres (`DVec3`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
+pub struct Frame<V = DVec2> {
     /// Snapshot index.
     pub index: i64,
     /// Tau.
@@ -40,15 +44,110 @@ pub struct Frame {
     /// Binary collisions so far (the frame's step).
     pub collisions: u64,
     /// Positions in the box.
-    pub pos: Vec<DVec2>,
+    pub pos: Vec<V>,
     /// Real velocities.
-    pub vel: Vec<DVec2>,
-    /// Temperature <v^2>/2.
+    pub vel: Vec<V>,
+    /// Temperature <v^2>/d.
     pub temperature: f64,
     /// Kurtosis a2.
     pub a2: f64,
     /// The pairs in contact (ids, sorted): the pair that just collided at least, in MD.
     pub contacts: Vec<(u32, u32)>,
+}
+
+/// A frame of either dimension, as a run's start says it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyFrame {
+    /// Disks.
+    Two(Frame<DVec2>),
+    /// Spheres.
+    Three(Frame<DVec3>),
+}
+
+impl AnyFrame {
+    /// The snapshot index.
+    pub fn index(&self) -> i64 {
+        match self {
+            Self::Two(f) => f.index,
+            Self::Three(f) => f.index,
+        }
+    }
+}
+
+/// What export needs of a dimension's vector, beyond the wire's.
+pub trait Point: WireVector {
+    /// T = <v^2>/d and a2 = d <v^4> / ((d + 2) <v^2>^2) - 1 of a whole frame (real
+    /// velocities) in a box of side `l`.
+    fn stats(pos: &[Self], vel: &[Self], l: f64) -> (f64, f64);
+    /// The frame as the dimension's variant.
+    fn any(f: Frame<Self>) -> AnyFrame;
+    /// The snapshots of this dimension being joined, if `o` holds them.
+    fn open(o: &mut Open) -> Option<&mut BTreeMap<i64, Partial<Self>>>;
+}
+
+impl Point for DVec2 {
+    fn stats(pos: &[Self], vel: &[Self], l: f64) -> (f64, f64) {
+        // The analysis' own estimators (the 2D exports have always carried them).
+        let st = snapshot_stats(pos, vel, l, 1.0);
+        (st.temperature, st.a2)
+    }
+    fn any(f: Frame<Self>) -> AnyFrame {
+        AnyFrame::Two(f)
+    }
+    fn open(o: &mut Open) -> Option<&mut BTreeMap<i64, Partial<Self>>> {
+        match o {
+            Open::Two(m) => Some(m),
+            Open::Three(_) => None,
+        }
+    }
+}
+
+impl Point for DVec3 {
+    fn stats(_pos: &[Self], vel: &[Self], _l: f64) -> (f64, f64) {
+        let (mut s2, mut s4) = (0.0, 0.0);
+        for v in vel {
+            let v2 = v.length_squared();
+            s2 += v2;
+            s4 += v2 * v2;
+        }
+        let n = vel.len() as f64;
+        let (m2, m4) = (s2 / n, s4 / n);
+        let d = Self::D as f64;
+        (m2 / d, d * m4 / ((d + 2.0) * m2 * m2) - 1.0)
+    }
+    fn any(f: Frame<Self>) -> AnyFrame {
+        AnyFrame::Three(f)
+    }
+    fn open(o: &mut Open) -> Option<&mut BTreeMap<i64, Partial<Self>>> {
+        match o {
+            Open::Three(m) => Some(m),
+            Open::Two(_) => None,
+        }
+    }
+}
+
+/// A run's snapshots being joined, by index, in its dimension.
+pub enum Open {
+    /// Disks.
+    Two(BTreeMap<i64, Partial<DVec2>>),
+    /// Spheres.
+    Three(BTreeMap<i64, Partial<DVec3>>),
+}
+
+impl Open {
+    fn of(dimension: u8) -> Self {
+        match dimension {
+            3 => Self::Three(BTreeMap::new()),
+            _ => Self::Two(BTreeMap::new()),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Self::Two(m) => m.len(),
+            Self::Three(m) => m.len(),
+        }
+    }
 }
 
 /// Which frames to export.
@@ -89,8 +188,7 @@ pub struct Tally {
     pub unfinished: u64,
     /// Messages of a copy of a run other than the one the analysis uses, left out.
     pub other_copies: u64,
-    /// Runs refused, one line each: their frames would not fit the memory budget, or
-    /// they are 3D (not exported yet).
+    /// Runs refused, one line each: their frames would not fit the memory budget.
     pub too_big: Vec<String>,
     /// Those runs: their other messages are left out, not counted.
     pub refused_runs: std::collections::BTreeSet<RunKey>,
@@ -99,15 +197,15 @@ pub struct Tally {
 /// What the reader hands on: a whole frame, or the end of a run (its file can close).
 pub enum Event {
     /// A whole full snapshot.
-    Frame(Frame),
+    Frame(AnyFrame),
     /// The run end of the copy being exported.
     End,
 }
 
 /// A snapshot being joined.
-struct Partial {
-    pos: Vec<DVec2>,
-    vel: Vec<DVec2>,
+pub struct Partial<V> {
+    pos: Vec<V>,
+    vel: Vec<V>,
     filled: usize,
     /// The particle ranges received, by first particle: a part overlapping one of them is
     /// refused (never zero-filled, never double-counted).
@@ -118,14 +216,15 @@ struct Partial {
 struct Run {
     start: RunStart,
     producer: u64,
-    open: BTreeMap<i64, Partial>,
+    open: Open,
     cells: std::collections::BTreeSet<i64>,
     full: std::collections::BTreeSet<i64>,
 }
 
-/// Bytes one run's frames need at most: [`OPEN`] snapshots of positions and velocities.
-pub fn bytes_needed(particles: u32) -> u64 {
-    u64::from(particles) * 2 * 16 * OPEN as u64
+/// Bytes one run's frames need at most: [`OPEN`] snapshots of positions and velocities
+/// of `dimension` f64 components each (64 bytes a disk, 96 a sphere).
+pub fn bytes_needed(particles: u32, dimension: u8) -> u64 {
+    u64::from(particles) * 2 * 8 * u64::from(dimension) * OPEN as u64
 }
 
 /// The copy of each run that the analysis uses (a first pass over the recording through
@@ -188,9 +287,9 @@ pub fn frames<R: Read>(
                 match exportable(&rk, &s, budget) {
                     Ok(()) => {
                         let run = Run {
+                            open: Open::of(s.dimension),
                             start: s,
                             producer: h.producer,
-                            open: BTreeMap::new(),
                             cells: Default::default(),
                             full: Default::default(),
                         };
@@ -224,8 +323,12 @@ pub fn frames<R: Read>(
                     t.refused += 1;
                     continue;
                 }
-                if let Some(f) = join(run, &s, h.tau, &mut t) {
-                    run.full.insert(f.index);
+                let f = match run.start.dimension {
+                    3 => join::<DVec3>(run, &s, h.tau, &mut t),
+                    _ => join::<DVec2>(run, &s, h.tau, &mut t),
+                };
+                if let Some(f) = f {
+                    run.full.insert(f.index());
                     out(&rk, &run.start, Event::Frame(f))?;
                     t.frames += 1;
                 }
@@ -246,19 +349,11 @@ pub fn frames<R: Read>(
     Ok(t)
 }
 
-/// `Err(line)` if run `rk` of `s` is not to be exported: 3D (not supported yet), or
-/// its frames need more than `budget` bytes.
+/// `Err(line)` if run `rk` of `s` is not to be exported: its frames need more than
+/// `budget` bytes.
 fn exportable(rk: &RunKey, s: &RunStart, budget: u64) -> Result<(), String> {
     let name = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
-    if s.dimension != 2 {
-        return Err(format!(
-            "{name}: a {}D run (wire format v{}): export of 3D runs is not supported yet: \
-             not exported",
-            s.dimension,
-            crate::protocol::version_for(s.dimension).unwrap_or(0)
-        ));
-    }
-    let need = bytes_needed(s.particles);
+    let need = bytes_needed(s.particles, s.dimension);
     if need > budget {
         return Err(format!(
             "{name}: {} particles need {:.2} GiB to join its frames, over the budget of \
@@ -271,12 +366,13 @@ fn exportable(rk: &RunKey, s: &RunStart, budget: u64) -> Result<(), String> {
     Ok(())
 }
 
-/// Adds one part; the whole frame once every particle of the snapshot has arrived. A
-/// part out of range, or overlapping a part already received, is refused.
-fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
+/// Adds one part, of `V`'s dimension (the run's); the whole frame once every particle
+/// of the snapshot has arrived. A part out of range, of another dimension, or
+/// overlapping a part already received, is refused.
+fn join<V: Point>(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<AnyFrame> {
     let n = run.start.particles as usize;
-    // Of the run's dimension (2D), checked against its run start.
-    let Ok((pos, vel)) = s.points::<DVec2>() else {
+    let box_side = run.start.box_side;
+    let Ok((pos, vel)) = s.points::<V>() else {
         t.refused += 1;
         return None;
     };
@@ -288,13 +384,17 @@ fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
         t.refused += 1;
         return None;
     };
-    if !run.open.contains_key(&s.index) && run.open.len() >= OPEN {
-        run.open.pop_first();
+    let Some(open) = V::open(&mut run.open) else {
+        t.refused += 1;
+        return None;
+    };
+    if !open.contains_key(&s.index) && open.len() >= OPEN {
+        open.pop_first();
         t.unfinished += 1;
     }
-    let p = run.open.entry(s.index).or_insert_with(|| Partial {
-        pos: vec![DVec2::ZERO; n],
-        vel: vec![DVec2::ZERO; n],
+    let p = open.entry(s.index).or_insert_with(|| Partial {
+        pos: vec![V::ZERO; n],
+        vel: vec![V::ZERO; n],
         filled: 0,
         ranges: BTreeMap::new(),
     });
@@ -312,18 +412,18 @@ fn join(run: &mut Run, s: &Snapshot, tau: f64, t: &mut Tally) -> Option<Frame> {
     if p.filled < n {
         return None;
     }
-    let p = run.open.remove(&s.index)?;
-    let st = snapshot_stats(&p.pos, &p.vel, run.start.box_side, 1.0);
-    let contacts = contacts::contacts(&p.pos, run.start.box_side);
-    Some(Frame {
+    let p = open.remove(&s.index)?;
+    let (temperature, a2) = V::stats(&p.pos, &p.vel, box_side);
+    let contacts = contacts::contacts(&p.pos, box_side);
+    Some(V::any(Frame {
         index: s.index,
         tau,
         time: s.time,
         collisions: s.collisions,
         pos: p.pos,
         vel: p.vel,
-        temperature: st.temperature,
-        a2: st.a2,
+        temperature,
+        a2,
         contacts,
-    })
+    }))
 }

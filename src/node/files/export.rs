@@ -9,9 +9,10 @@
 //! closing line (frames, throughput, what was skipped). The frames and the formats are
 //! [`crate::export`]'s.
 
+use crate::engine::Vector;
 #[cfg(feature = "h5md")]
 use crate::export::h5md::H5md;
-use crate::export::{Event, Filter, Frame, Tally, extxyz::ExtXyz, frames, gsd::Gsd};
+use crate::export::{AnyFrame, Event, Filter, Frame, Tally, extxyz::ExtXyz, frames, gsd::Gsd};
 use crate::node::BadInput;
 use crate::protocol::RunStart;
 use crate::protocol::keys::RunKey;
@@ -26,7 +27,7 @@ use std::time::Instant;
 /// The output formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// GSD (HOOMD-blue's format, 2D natively): for OVITO, MDAnalysis, freud, gsd.
+    /// GSD (HOOMD-blue's format, 2D or 3D natively): for OVITO, MDAnalysis, freud, gsd.
     Gsd,
     /// H5MD (HDF5): for h5py.
     H5md,
@@ -68,8 +69,8 @@ pub struct ExportArgs {
     #[arg(long, value_name = "A:B", value_parser = tau_range)]
     tau: Option<(f64, f64)>,
     /// Memory budget for joining a run's frames, in GiB: a run that needs more (2
-    /// snapshots of positions and velocities, 64 bytes a particle) is refused with one
-    /// line, before anything is allocated for it.
+    /// snapshots of positions and velocities, 64 bytes a disk, 96 a sphere) is refused
+    /// with one line, before anything is allocated for it.
     #[arg(long, value_name = "GIB", default_value_t = 4.0)]
     max_memory: f64,
 }
@@ -92,7 +93,14 @@ enum Writer {
 }
 
 impl Writer {
-    fn push(&mut self, f: &Frame) -> anyhow::Result<()> {
+    fn push(&mut self, f: &AnyFrame) -> anyhow::Result<()> {
+        match f {
+            AnyFrame::Two(f) => self.push_in(f),
+            AnyFrame::Three(f) => self.push_in(f),
+        }
+    }
+
+    fn push_in<V: Vector>(&mut self, f: &Frame<V>) -> anyhow::Result<()> {
         match self {
             #[cfg(feature = "h5md")]
             Self::H5(w) => w.push(f),
