@@ -237,15 +237,35 @@ fn md_and_dsmc_cool_alike_below_l_c_and_near_the_sonine_values() {
 
 /// Two reduced 3D scenes (MD and DSMC: 3d-small-hcs to tau 6, 2 runs) in `dir`.
 fn quick_scenes(dir: &std::path::Path) -> [std::path::PathBuf; 2] {
+    small_hcs_pair(dir, "q3", 6.0, 2)
+}
+
+/// An MD and a DSMC scene `PREFIX-md`, `PREFIX-dsmc` of `nodes/3d-small-hcs.toml` with
+/// `tau_max` and `runs`, written into `dir`.
+pub fn small_hcs_pair(
+    dir: &std::path::Path,
+    prefix: &str,
+    tau_max: f64,
+    runs: u32,
+) -> [std::path::PathBuf; 2] {
     let text = std::fs::read_to_string(repo("nodes/3d-small-hcs.toml")).expect("scene");
     let md = text
-        .replace("tau_max = 30.0", "tau_max = 6.0")
-        .replace("runs = 10", "runs = 2")
-        .replace("name = \"3d-small-hcs\"", "name = \"q3-md\"");
+        .replace("tau_max = 30.0", &format!("tau_max = {tau_max:.1}"))
+        .replace("runs = 10", &format!("runs = {runs}"))
+        .replace(
+            "name = \"3d-small-hcs\"",
+            &format!("name = \"{prefix}-md\""),
+        );
     let dsmc = md
-        .replace("name = \"q3-md\"", "name = \"q3-dsmc\"")
+        .replace(
+            &format!("name = \"{prefix}-md\""),
+            &format!("name = \"{prefix}-dsmc\""),
+        )
         .replace("engine = \"md\"", "engine = \"dsmc\"");
-    let paths = [dir.join("q3-md.toml"), dir.join("q3-dsmc.toml")];
+    let paths = [
+        dir.join(format!("{prefix}-md.toml")),
+        dir.join(format!("{prefix}-dsmc.toml")),
+    ];
     std::fs::write(&paths[0], md).expect("write");
     std::fs::write(&paths[1], dsmc).expect("write");
     paths

@@ -708,3 +708,50 @@ fn a_path_with_a_space_and_a_name_with_a_quote_reach_slurm_as_given() {
     let s = crate::procs::summary_of(&sub.join("analysis"), "o'neil/md");
     assert!(s["complete"] == true, "{s}");
 }
+
+/// A 3D suite (an MD and a DSMC scene of `nodes/3d-small-hcs.toml`, tau_max 3, one run
+/// each) goes through `submit` unchanged: both runs arrive whole in the recording as
+/// 3D runs and `submit` exits as for a 2D suite.
+#[test]
+fn a_3d_suite_through_slurm_arrives_whole_as_3d_runs() {
+    let c = Cluster::start();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let [md_p, dsmc_p] = crate::md3d::small_hcs_pair(dir.path(), "s3", 3.0, 1);
+    let sub = dir.path().join("sub");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let o = submit(
+        &c,
+        &[
+            md_p.to_str().expect("utf-8"),
+            dsmc_p.to_str().expect("utf-8"),
+            "--out",
+            sub.to_str().expect("utf-8"),
+            "--listen",
+            &ep,
+            "--dsmc-cpus",
+            "1",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("runs: 0 pending, 0 running, 2 done, 0 failed"),
+        "{err}"
+    );
+    assert!(!err.contains("resubmitting"), "{err}");
+    let info = bin()
+        .arg("info")
+        .arg(sub.join("recording.mcap"))
+        .output()
+        .expect("info");
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(info.status.success(), "{text}");
+    for run in ["s3-md/md/0", "s3-dsmc/dsmc/0"] {
+        assert!(
+            text.lines()
+                .any(|l| l.contains(run) && l.contains("; 3D; complete")),
+            "{run}: {text}"
+        );
+    }
+    assert_eq!(text.matches("; 3D; complete").count(), 2, "{text}");
+}

@@ -1,11 +1,13 @@
 """A Foxglove WebSocket client (subprotocol foxglove.sdk.v1) for a live gran-node analysis.
 
-Usage: foxglove_client.py ws://HOST:PORT TIMEOUT_SECONDS
+Usage: foxglove_client.py ws://HOST:PORT TIMEOUT_SECONDS [--points N L]
 
 Connects (retrying until the server is up), subscribes to every advertised
 `foxglove.CompressedImage` and `gran-node.scalars` channel, and exits 0 once it has
 received one field map (a JSON body validating against the advertised schema, holding a
-base64 PNG) and one scalar record; exit 1 on a timeout or a bad message.
+base64 PNG) and one scalar record; exit 1 on a timeout or a bad message. With
+`--points N L`, it waits for one `foxglove.PointCloud` instead (a 3D run's particles):
+N points of x, y, z as float32 (stride 12), every coordinate in [0, L).
 """
 
 import asyncio
@@ -19,6 +21,24 @@ import jsonschema
 import websockets
 
 WANTED = ("foxglove.CompressedImage", "gran-node.scalars")
+POINTS = None  # (N, L) with --points
+
+
+def check_cloud(body, topic):
+    n, side = POINTS
+    assert body["point_stride"] == 12, body["point_stride"]
+    fields = [(f["name"], f["offset"], f["type"]) for f in body["fields"]]
+    assert fields == [("x", 0, 7), ("y", 4, 7), ("z", 8, 7)], fields
+    pose = body["pose"]
+    assert pose["position"] == {"x": 0.0, "y": 0.0, "z": 0.0}, pose
+    assert pose["orientation"] == {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}, pose
+    data = base64.b64decode(body["data"], validate=True)
+    assert len(data) == 12 * n, (len(data), n)
+    xyz = struct.unpack(f"<{3 * n}f", data)
+    assert all(0.0 <= c < side for c in xyz), (min(xyz), max(xyz), side)
+    assert topic.startswith("particles/"), topic
+    assert body["frame_id"] == topic.removeprefix("particles/"), (body["frame_id"], topic)
+    return {"points": n, "min": min(xyz), "max": max(xyz)}
 
 
 async def connect(url, deadline):
@@ -61,7 +81,9 @@ async def run(url, timeout):
             ch = subs[sub]
             body = json.loads(msg[13:])
             jsonschema.validate(body, json.loads(ch["schema"]))
-            if ch["schemaName"] == "foxglove.CompressedImage":
+            if ch["schemaName"] == "foxglove.PointCloud":
+                got["cloud"] = check_cloud(body, ch["topic"])
+            elif ch["schemaName"] == "foxglove.CompressedImage":
                 png = base64.b64decode(body["data"], validate=True)
                 assert png.startswith(b"\x89PNG"), ch["topic"]
                 assert "/map/" in ch["topic"], ch["topic"]
@@ -73,4 +95,7 @@ async def run(url, timeout):
 
 
 if __name__ == "__main__":
+    if len(sys.argv) == 6 and sys.argv[3] == "--points":
+        WANTED = ("foxglove.PointCloud",)
+        POINTS = (int(sys.argv[4]), float(sys.argv[5]))
     sys.exit(asyncio.run(run(sys.argv[1], float(sys.argv[2]))))

@@ -133,7 +133,10 @@ impl Live<'_> {
 impl Handler for Live<'_> {
     type Tally = RunAnalysis;
 
-    fn fresh(&mut self, _: &RunKey, h: &Header, _: &Body) -> anyhow::Result<()> {
+    fn fresh(&mut self, rk: &RunKey, h: &Header, b: &Body) -> anyhow::Result<()> {
+        if let (Some(f), Body::Snapshot(s)) = (&mut self.foxglove, b) {
+            f.snapshot(rk, h, s);
+        }
         if h.kind == Kind::Snapshot && self.shown.elapsed() >= Duration::from_secs(1) {
             self.shown = Instant::now();
             self.pending_status = true;
