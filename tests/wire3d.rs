@@ -370,27 +370,24 @@ fn python(file: &Path) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).expect("json")
 }
 
-/// The analyzer's verdict on an analysis of `out`: its 2D group was written, the 3D run
-/// entered no group, and its stderr says so in exactly one line.
+/// The analyzer's verdict on an analysis of `out`: both groups were written, the 2D one
+/// and the 3D one (measured by the same code since the 3D analysis), and no line says a
+/// run was left out.
 fn analysed(out: &Path, stderr: &str) {
-    let lines = lines_with(stderr, "3D analysis is not supported yet");
-    assert_eq!(lines.len(), 1, "{stderr}");
-    assert!(
-        lines[0].contains("run balls/md/0: a 3D run (wire format v2)"),
-        "{stderr}"
-    );
-    let s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("flat/md/summary.json")).expect("2D summary"),
-    )
-    .expect("json");
-    assert_eq!(s["runs"], 1, "{s}");
-    assert!(!out.join("balls").exists(), "no outputs for the 3D run");
+    assert!(lines_with(stderr, "not supported").is_empty(), "{stderr}");
+    let summary = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(p)).expect(p)).expect("json")
+    };
+    assert_eq!(summary("flat/md/summary.json")["runs"], 1);
+    assert_eq!(summary("balls/md/summary.json")["runs"], 1);
+    let ts = std::fs::read_to_string(out.join("balls/md/timeseries.csv")).expect("3D rows");
+    assert!(ts.lines().count() > 1, "{ts}");
     let v = std::fs::read_to_string(out.join("verdicts.json")).expect("verdicts");
     assert!(v.contains("balls/md/0") && !v.contains("rejected a"), "{v}");
 }
 
 #[test]
-fn the_analyzer_takes_the_2d_run_and_says_one_line_of_the_3d_one_and_export_takes_both() {
+fn the_analyzer_takes_the_2d_and_the_3d_run_and_export_takes_both() {
     let (dir, file) = mixed();
     let out = dir.path().join("analysis");
     let o = bin()

@@ -1,6 +1,7 @@
 //! Per-snapshot observables: temperature, a2, and the 30x30 density and velocity fields.
 //!
-//! Owns: the estimators of one snapshot, following the paper and theory.md §6, §9:
+//! Owns: the estimators of one snapshot, following the paper and theory.md §6, §9 (and
+//! for spheres, [`sphere_stats`], §10: T and a2 only):
 //! - T = m <v^2> / d (d = 2), a2 = <v^4> / (2 <v^2>^2) - 1 (lab frame, global);
 //! - cell densities n_c = count / (L/30)^2; delta = sqrt(<(n_c - n_H)^2>) (reported over
 //!   n_H), n_M / n_H with n_M the largest cell density;
@@ -75,6 +76,24 @@ impl CellStats for CellSums {
             n_max: max / mean,
             delta_u: du,
         }
+    }
+}
+
+/// Observables of a 3D snapshot (spheres) from its velocities alone, `scale` as in
+/// [`CellStats::stats`]: T = <v^2>/3, a2 = 3 <v^4> / (5 <v^2>^2) - 1 (theory.md §10;
+/// in d dimensions T = <v^2>/d, a2 = d <v^4> / ((d + 2) <v^2>^2) - 1). The fields of the
+/// 30 x 30 grid (delta, n_M, delta_u, the granular temperature) are 2D only: NaN.
+pub fn sphere_stats(vel: &[glam::DVec3], scale: f64) -> SnapshotStats {
+    let n = vel.len() as f64;
+    let m2 = vel.iter().map(|v| v.length_squared()).sum::<f64>() / n;
+    let m4 = vel.iter().map(|v| v.length_squared().powi(2)).sum::<f64>() / n;
+    SnapshotStats {
+        temperature: m2 * scale * scale / 3.0,
+        temperature_granular: f64::NAN,
+        a2: 3.0 * m4 / (5.0 * m2 * m2) - 1.0,
+        delta: f64::NAN,
+        n_max: f64::NAN,
+        delta_u: f64::NAN,
     }
 }
 

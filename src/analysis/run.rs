@@ -10,20 +10,22 @@
 //! never a duplicate); snapshots that came before the run start are checked against it
 //! when it comes. At most [`OPEN_PARTS`] snapshots are being joined at once.
 //!
-//! 3D runs (wire format v2) are admitted and audited like any run, but not measured:
-//! 3D analysis is not supported yet. Their run start leaves one line ([`Tally::remark`]),
-//! their snapshots and collision records are dropped, and they enter no group
-//! ([`crate::analysis::groups`]), so 2D runs in the same stream are analysed as ever.
+//! 3D runs (wire format v2) are measured by the same rows and windows: a snapshot gives
+//! T and a2 ([`super::fields::sphere_stats`]; the fields of the 30 x 30 grid and the
+//! field maps are 2D only), a collision record the 3D forms of the collisional averages
+//! ([`IntervalSums::add3`]).
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::CellStats;
 use super::fields::{GRID, SnapshotStats, snapshot_stats};
 use super::maps::{FieldMap, fine_side};
+use crate::protocol::blob::WireVector;
 use crate::protocol::ledger::{Bounds, Tally};
 use crate::protocol::meta::SceneMeta;
 use crate::protocol::stream::Audit;
 use crate::protocol::{Body, Header, RunStart, blob};
-use glam::DVec2;
+use crate::theory::Dim;
+use glam::{DVec2, DVec3};
 use std::collections::BTreeMap;
 
 /// Most snapshots whose parts are joined at once (an engine sends the parts of one
@@ -70,6 +72,8 @@ pub struct RunAnalysis {
     /// Collision sums per window index.
     sums: BTreeMap<i64, IntervalSums>,
     parts: BTreeMap<i64, (Vec<DVec2>, Vec<DVec2>)>,
+    /// The same for a 3D run.
+    parts3: BTreeMap<i64, (Vec<DVec3>, Vec<DVec3>)>,
     /// Snapshots that arrived before the run's start (measured once it comes).
     pending: Vec<(Header, crate::protocol::Snapshot)>,
     /// Sequence audit of the run's data messages.
@@ -78,8 +82,6 @@ pub struct RunAnalysis {
     pub last_sent_ns: u64,
     /// The run's engine went away before its run end (live analysis only).
     pub lost: bool,
-    /// The line to print about this run once (a 3D run: not measured).
-    remark: Option<String>,
     /// Density and flow maps per snapshot index: on the 30 x 30 grid from every
     /// snapshot, and on the fine grid (about one lambda_H per cell) from full ones.
     pub maps: Maps,
@@ -118,10 +120,17 @@ impl Maps {
 }
 
 impl RunAnalysis {
-    /// Whether this run is measured: 2D (or its run start not seen yet). 3D analysis
-    /// is not supported yet.
+    /// Whether this run is measured: every run is, 2D and 3D.
     pub fn measured(&self) -> bool {
-        self.start.as_ref().is_none_or(|s| s.dimension == 2)
+        true
+    }
+
+    /// The run's dimension (2 until its run start is seen).
+    pub fn dim(&self) -> Dim {
+        self.start
+            .as_ref()
+            .and_then(|s| Dim::from_d(usize::from(s.dimension)))
+            .unwrap_or_default()
     }
 
     fn every(&self) -> f64 {
@@ -195,10 +204,19 @@ impl RunAnalysis {
                 self.insert(h.tau, c.index, c.time, c.collisions, stats);
             }
             Body::CollisionBatch(c) => {
+                let w = c.interval.div_euclid(self.per_window());
+                let dim = self.dim();
+                if dim == Dim::Three {
+                    let Ok(records) = c.records::<DVec3>() else {
+                        return;
+                    };
+                    let sums = self.sums.entry(w).or_insert_with(|| IntervalSums::new(dim));
+                    records.for_each(|r| sums.add3(&r, c.probability));
+                    return;
+                }
                 let Ok(records) = c.records::<DVec2>() else {
                     return;
                 };
-                let w = c.interval.div_euclid(self.per_window());
                 let sums = self.sums.entry(w).or_default();
                 records.for_each(|r| sums.add(&r, c.probability));
             }
@@ -207,23 +225,11 @@ impl RunAnalysis {
     }
 
     /// Takes the run start: the snapshots that came before it are checked against it
-    /// and measured (a 3D run's are dropped, with a remark).
+    /// and measured.
     fn start(&mut self, s: &RunStart) {
         self.start = Some(s.clone());
         self.meta = SceneMeta::parse(&s.meta_json);
         let pending = std::mem::take(&mut self.pending);
-        if !self.measured() {
-            self.remark = Some(format!(
-                "run {}/{}/{}: a {}D run (wire format v{}): admitted and audited, but 3D \
-                 analysis is not supported yet: it enters no table, figure or summary",
-                s.scene,
-                s.engine,
-                s.run,
-                s.dimension,
-                crate::protocol::version_for(s.dimension).unwrap_or(0)
-            ));
-            return;
-        }
         let bounds = Bounds::of(s);
         for (h, snap) in pending {
             // Checked now that the start it must agree with is known.
@@ -237,22 +243,19 @@ impl RunAnalysis {
     }
 
     fn snapshot(&mut self, h: &Header, s: &crate::protocol::Snapshot) {
-        let Ok((pos, vel)) = s.points::<DVec2>() else {
-            return;
-        };
-        if !self.parts.contains_key(&s.index) && self.parts.len() >= OPEN_PARTS {
-            self.parts.pop_first();
-        }
-        let part = self.parts.entry(s.index).or_default();
-        part.0.extend(pos);
-        part.1.extend(vel);
-        if part.0.len() < s.particles as usize {
-            return;
-        }
-        let Some((pos, vel)) = self.parts.remove(&s.index) else {
-            return;
-        };
         let l = self.start.as_ref().map_or(0.0, |st| st.box_side);
+        if self.dim() == Dim::Three {
+            if let Some((_, vel)) = join(&mut self.parts3, s)
+                && l > 0.0
+            {
+                let stats = super::fields::sphere_stats(&vel, s.velocity_scale);
+                self.insert(h.tau, s.index, s.time, s.collisions, stats);
+            }
+            return;
+        }
+        let Some((pos, vel)) = join(&mut self.parts, s) else {
+            return;
+        };
         if l <= 0.0 {
             return;
         }
@@ -283,7 +286,9 @@ impl RunAnalysis {
     /// Bytes of snapshot data held: parts being joined, snapshots before the start.
     pub fn held_bytes(&self) -> usize {
         let parts: usize = self.parts.values().map(|(p, _)| p.len() * 32).sum();
+        let parts3: usize = self.parts3.values().map(|(p, _)| p.len() * 48).sum();
         parts
+            + parts3
             + self
                 .pending
                 .iter()
@@ -347,9 +352,25 @@ impl Tally for RunAnalysis {
     fn set_lost(&mut self) {
         self.lost = true;
     }
-    fn remark(&mut self) -> Option<String> {
-        self.remark.take()
+}
+
+/// Adds a snapshot part of `V`'s dimension to the parts being joined; the whole
+/// snapshot once its last part came. At most [`OPEN_PARTS`] are joined at once.
+fn join<V: WireVector>(
+    parts: &mut BTreeMap<i64, (Vec<V>, Vec<V>)>,
+    s: &crate::protocol::Snapshot,
+) -> Option<(Vec<V>, Vec<V>)> {
+    let (pos, vel) = s.points::<V>().ok()?;
+    if !parts.contains_key(&s.index) && parts.len() >= OPEN_PARTS {
+        parts.pop_first();
     }
+    let part = parts.entry(s.index).or_default();
+    part.0.extend(pos);
+    part.1.extend(vel);
+    if part.0.len() < s.particles as usize {
+        return None;
+    }
+    parts.remove(&s.index)
 }
 
 #[cfg(test)]

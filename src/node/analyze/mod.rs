@@ -236,7 +236,7 @@ fn status_lines(ledger: &Ledger<RunAnalysis>) {
         if r.audit.end.is_some() {
             continue;
         }
-        let haff = (-2.0 * crate::theory::zeta0(start.restitution) * row.tau.max(0.0)).exp();
+        let haff = (-2.0 * r.dim().zeta0(start.restitution) * row.tau.max(0.0)).exp();
         eprintln!(
             "analyze {}/{}/{}: tau {:.1}, T/T_Haff {:.3}, a2 {:.4}, lag {:.2} s",
             rk.scene,

@@ -94,6 +94,26 @@ fn est(e: Est) -> String {
     format!("{},{}", e.value, e.err_or_zero())
 }
 
+/// Whether a table is of a 3D run: its fields of the 30 x 30 grid (delta, n_M,
+/// delta_u) do not exist and are written empty.
+fn spheres(t: &Table) -> bool {
+    t.start.as_ref().is_some_and(|s| s.dimension == 3)
+}
+
+/// A column of the 2D field grid: empty (value and error) for spheres.
+fn grid(e: Est, spheres: bool) -> String {
+    if spheres { ",".into() } else { est(e) }
+}
+
+/// A per-run value of the 2D field grid: empty for spheres.
+fn grid1(v: f64, spheres: bool) -> String {
+    if spheres {
+        String::new()
+    } else {
+        v.to_string()
+    }
+}
+
 fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
     let mut f = create(path)?;
     let mut body = || -> std::io::Result<()> {
@@ -102,6 +122,7 @@ fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
             "tau,temperature,temperature_err,a2,a2_err,delta_over_el,delta_over_el_err,\
              n_max,n_max_err,delta_u_over_el,delta_u_over_el_err,runs"
         )?;
+        let sph = spheres(t);
         for r in &t.snapshots {
             writeln!(
                 f,
@@ -109,9 +130,9 @@ fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
                 r.tau,
                 est(r.temperature),
                 est(r.a2),
-                est(r.delta_over_el),
-                est(r.n_max),
-                est(r.delta_u_over_el),
+                grid(r.delta_over_el, sph),
+                grid(r.n_max, sph),
+                grid(r.delta_u_over_el, sph),
                 r.runs
             )?;
         }
@@ -181,6 +202,7 @@ fn write_runs(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
             let run = r.start.as_ref().map_or(0, |s| s.run);
             let d = r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN);
             let du = r.elastic_mean(|s| s.delta_u).unwrap_or(f64::NAN);
+            let sph = r.start.as_ref().is_some_and(|s| s.dimension == 3);
             for x in r.rows.values() {
                 let s = &x.stats;
                 writeln!(
@@ -189,9 +211,9 @@ fn write_runs(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
                     x.tau,
                     s.temperature,
                     s.a2,
-                    s.delta / d,
-                    s.n_max,
-                    s.delta_u / du
+                    grid1(s.delta / d, sph),
+                    grid1(s.n_max, sph),
+                    grid1(s.delta_u / du, sph)
                 )?;
             }
         }
