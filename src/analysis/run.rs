@@ -304,7 +304,12 @@ impl RunAnalysis {
         let (n, l) = (f64::from(start.particles), start.box_side);
         // The scene's density: a DSMC run's simulated particles per area differ from it
         // (each stands for several real disks), and g(sigma+) is relative to the real gas.
-        let density = self.meta.density().unwrap_or(n / (l * l));
+        let volume = if self.dim() == Dim::Three {
+            l * l * l
+        } else {
+            l * l
+        };
+        let density = self.meta.density().unwrap_or(n / volume);
         let k = self.per_window();
         self.sums
             .iter()

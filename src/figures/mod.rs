@@ -4,7 +4,9 @@
 //! builder), which curves each figure shows (run averages with +-1 SE bands) and the
 //! reference lines drawn with them
 //! (Haff's law with the paper's zeta*, the Sonine a2, g_HCS per MD density, the elastic
-//! <phi> and P(phi)). Several scenes and engines on one figure share its axes, as the
+//! <phi> and P(phi)), in the dimension of the first table (3D runs: 3D Haff, Sonine a2,
+//! g_HCS with Carnahan-Starling, elastic law of spheres; their figures of the 30 x 30
+//! density field, 3 to 5, have no points and are not drawn). Several scenes and engines on one figure share its axes, as the
 //! paper overlays MD and DSMC. Rendering is [`chart`]'s.
 //!
 //! | file | paper | shows |
@@ -59,6 +61,8 @@ pub struct Ctx<'a> {
     summaries: &'a [&'a Summary],
     alpha: f64,
     tau_end: f64,
+    /// The dimension of the theory lines: the first table's.
+    dim: theory::Dim,
 }
 
 /// One figure: its file stem, text, axes, where the legend goes (the corner its curves
@@ -209,6 +213,11 @@ pub fn charts(t: &[&Table], summaries: &[&Summary]) -> Vec<(&'static str, Chart)
             .filter_map(|x| x.snapshots.last())
             .map(|r| r.tau)
             .fold(0.0, f64::max),
+        dim: t
+            .iter()
+            .find_map(|x| x.start.as_ref())
+            .and_then(|s| theory::Dim::from_d(usize::from(s.dimension)))
+            .unwrap_or_default(),
     };
     SPECS
         .iter()
@@ -249,7 +258,7 @@ fn snap(c: &Ctx<'_>, f: fn(&SnapshotRow) -> Est, mark: Mark) -> Vec<Series> {
 
 /// Fig. 1: T with its band, and Haff's law with the paper's zeta*.
 fn energy(c: &Ctx<'_>) -> Vec<Series> {
-    let z = theory::zeta0(c.alpha);
+    let z = c.dim.zeta0(c.alpha);
     let mut s = snap(c, |r| r.temperature, Mark::Band);
     s.push(Series {
         label: format!("Haff, zeta* = {z:.4}"),
@@ -268,7 +277,7 @@ fn energy(c: &Ctx<'_>) -> Vec<Series> {
 /// Fig. 2: a2 with its band, and the first-Sonine value.
 fn a2(c: &Ctx<'_>) -> Vec<Series> {
     let mut s = snap(c, |r| r.a2, Mark::Band);
-    let v = theory::a2_vne(c.alpha);
+    let v = c.dim.a2_vne(c.alpha);
     s.push(flat(
         &format!("Sonine a2 (van Noije-Ernst) = {v:.4}"),
         v,
@@ -281,9 +290,9 @@ fn a2(c: &Ctx<'_>) -> Vec<Series> {
 /// differ from it), else N / L^2.
 fn density(t: &Table) -> Option<f64> {
     let s = t.start.as_ref()?;
-    t.meta
-        .density()
-        .or(Some(f64::from(s.particles) / (s.box_side * s.box_side)))
+    let l = s.box_side;
+    let volume = if s.dimension == 3 { l * l * l } else { l * l };
+    t.meta.density().or(Some(f64::from(s.particles) / volume))
 }
 
 /// "MD, n = 0.05": the engine and the density.
@@ -358,7 +367,9 @@ fn g_contact(c: &Ctx<'_>) -> Vec<Series> {
         .fold(0.0, f64::max);
     for x in &md {
         if let (Some(n), Some(st)) = (density(x), &x.start) {
-            let g = theory::g_hcs(n, st.restitution);
+            let g = theory::Dim::from_d(usize::from(st.dimension))
+                .unwrap_or_default()
+                .g_hcs(n, st.restitution);
             s.push(flat(
                 &format!("g_HCS = {g:.4} (n = {})", short(n)),
                 g,
@@ -377,7 +388,7 @@ fn phi_mean(c: &Ctx<'_>) -> Vec<Series> {
         .iter()
         .filter_map(|x| x.windows.last().map(|w| centre(x, w)))
         .fold(0.0, f64::max);
-    let el = theory::phi_mean_elastic_over_pi();
+    let el = c.dim.phi_mean_elastic_over_pi();
     s.push(flat(&format!("elastic, {el:.4}"), el, (0.0, end)));
     s
 }
@@ -434,7 +445,7 @@ fn p_phi(c: &Ctx<'_>) -> Vec<Series> {
             points: (0..=100)
                 .map(|i| {
                     let f = f64::from(i) / 100.0;
-                    (f, theory::p_phi_elastic(f * std::f64::consts::PI), 0.0)
+                    (f, c.dim.p_phi_elastic(f * std::f64::consts::PI), 0.0)
                 })
                 .collect(),
             mark: Mark::Dashed,

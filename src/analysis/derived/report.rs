@@ -84,11 +84,8 @@ fn numbers(
 }
 
 /// The derived numbers of `runs` (in run-key order), collision window `dtau`.
-pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64) -> Derived {
-    let zetas = (
-        theory::zeta0(alpha),
-        theory::zeta_eff(alpha, theory::a2_vne(alpha)),
-    );
+pub fn derive(runs: &[&RunAnalysis], dtau: f64, alpha: f64, dim: theory::Dim) -> Derived {
+    let zetas = (dim.zeta0(alpha), dim.zeta_eff(alpha, dim.a2_vne(alpha)));
     let t = times(runs, dtau);
     let corrected_fits: Vec<Option<Fit>> =
         runs.iter().map(|r| growth::corrected(r, dtau)).collect();

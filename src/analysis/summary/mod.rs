@@ -19,6 +19,11 @@
 //!   `phi_mean_elastic_over_pi`, `collision_rate_elastic_over_theory` against Enskog's
 //!   2 n sigma g0 sqrt(pi T) with Henderson's g0 for MD, g0 = 1 for DSMC);
 //!   `g_contact_hcs`: windows inside the plateau.
+//! - **3D runs** (spheres): the same numbers in their 3D forms (Haff's zeta* = (1 -
+//!   alpha^2)/3 per collision, Carnahan-Starling's g0, Enskog's 4 n sigma^2 g0 sqrt(pi
+//!   T), box_mfp = L / lambda_H with lambda_H = 1/(sqrt(2) pi n)). tau\*, tau_st, s_n
+//!   and the T/T_Haff read at them need the clustering onset of the 2D density field:
+//!   absent, `field_grid_2d_only`. No onset is detected, so the plateau is [5, end].
 
 mod schema;
 
@@ -50,10 +55,16 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         start.box_side,
         start.restitution,
     );
+    let dim = theory::Dim::from_d(usize::from(start.dimension)).unwrap_or_default();
+    let spheres = dim == theory::Dim::Three;
     // The scene's density: for DSMC the simulated particles per area differ from it.
-    let density = meta.density().unwrap_or(n / (l * l));
+    let density = meta.density().unwrap_or(if spheres {
+        n / (l * l * l)
+    } else {
+        n / (l * l)
+    });
     let dtau = start.collision_window;
-    let derived = super::derived::report::derive(runs, dtau, alpha);
+    let derived = super::derived::report::derive(runs, dtau, alpha, dim);
     let tau_st = derived.times.st;
     // The plateau: [5, tau_st]; [5, end] if the gas never clustered; none at all if it
     // clustered but no tau_st was found (never an average over the clustered regime).
@@ -86,11 +97,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         slope(&t, &y).map(|s| -0.5 * s)
     }));
     let md = EngineKind::named(engine) == Some(EngineKind::Md);
-    let g0 = if md {
-        theory::g0_henderson(density)
-    } else {
-        1.0
-    };
+    let g0 = if md { dim.g0(density) } else { 1.0 };
     let win_mean = |pick: &dyn Fn(f64) -> bool,
                     f: &dyn Fn(&super::run::Window, &RunAnalysis) -> f64| {
         Est::of(&per_run(&|r| {
@@ -116,7 +123,9 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
             .values()
             .find(|x| x.tau >= w.tau)
             .map_or(1.0, |x| x.stats.temperature);
-        w.rate / (2.0 * density * g0 * (std::f64::consts::PI * temp).sqrt())
+        // Enskog's rate: 2 n sigma g0 sqrt(pi T) (disks), 4 n sigma^2 g0 sqrt(pi T) (spheres).
+        let surface = if spheres { 4.0 } else { 2.0 };
+        w.rate / (surface * density * g0 * (std::f64::consts::PI * temp).sqrt())
     });
     let missing: Vec<String> = runs
         .iter()
@@ -166,6 +175,7 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
     let why = Why {
         clustered: super::derived::clustered(runs),
         md,
+        spheres,
     };
     let absent = Reasons::of(&numbers, |k| why.of(k));
     Summary {
@@ -175,7 +185,11 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
         runs: runs.len(),
         alpha: Some(alpha),
         density: Some(density),
-        box_mfp: Some(l * 2.0 * 2f64.sqrt() * density),
+        box_mfp: Some(if spheres {
+            l / dim.lambda_h(density)
+        } else {
+            l * 2.0 * 2f64.sqrt() * density
+        }),
         numbers,
         tau_star_rise_se: derived.times.rise_se.filter(|r| r.is_finite()),
         windows,
@@ -189,6 +203,8 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
 struct Why {
     clustered: bool,
     md: bool,
+    /// A 3D run: no density field, so no clustering onset nor what follows from it.
+    spheres: bool,
 }
 
 impl Why {
@@ -198,6 +214,9 @@ impl Why {
         if key.starts_with("g_contact") && !self.md {
             Absent::MdOnly
         } else if of_clustering.iter().any(|p| key.starts_with(p)) {
+            if self.spheres {
+                return Absent::FieldGrid2dOnly;
+            }
             match self.clustered {
                 false => Absent::NoClustering,
                 true => Absent::NotFound,
