@@ -157,3 +157,128 @@ fn reduced_snapshots_give_the_same_fields_as_full_ones() {
         bytes(&reduced)
     );
 }
+
+/// The rows of a CSV file: its header's column names and each line's fields.
+fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).expect("csv");
+    let mut lines = text.lines();
+    let head = lines.next().expect("header");
+    let cols = head.split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (cols, rows)
+}
+
+/// The float in column `name` of `row`.
+fn field(cols: &[String], row: &[String], name: &str) -> f64 {
+    let k = cols.iter().position(|c| c == name).expect("column");
+    row[k].parse().expect("a number")
+}
+
+#[test]
+fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
+    // Two runs each of 4556 spheres at n = 0.05, alpha = 0.9, L = 10 lambda_H (a stable
+    // HCS), MD and DSMC, tau to 10, through `gran-node run` (live analysis) and then
+    // `gran-node analyze --input recording.mcap` (replay).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let [md, dsmc] = crate::md3d::small_hcs_pair(dir.path(), "a3", 10.0, 2);
+    let out = dir.path().join("bus");
+    let run = crate::procs::bin()
+        .arg("run")
+        .args([&md, &dsmc])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run");
+    let said =
+        String::from_utf8_lossy(&run.stderr).into_owned() + &String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success() && said.contains("4 completed"),
+        "{said}"
+    );
+    let replay = dir.path().join("replay");
+    let o = crate::procs::bin()
+        .args(["analyze", "--input"])
+        .arg(out.join("recording.mcap"))
+        .arg("--out")
+        .arg(&replay)
+        .output()
+        .expect("analyze");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dim = gran_node::theory::Dim::Three;
+    let alpha = 0.9;
+    let zeta = dim.zeta_eff(alpha, dim.a2_vne(alpha));
+    assert!((zeta - 0.063103).abs() < 1e-6, "{zeta}");
+    for group in ["a3-md/md", "a3-dsmc/dsmc"] {
+        let live = out.join("analysis").join(group);
+        // live = replay, byte for byte: every file of the group (tables, summary, figures).
+        let mut files = 0;
+        for e in std::fs::read_dir(&live).expect("live group") {
+            let path = e.expect("entry").path();
+            if path.is_file() {
+                let name = path.file_name().expect("name");
+                let replayed = std::fs::read(replay.join(group).join(name)).expect("replayed");
+                assert!(
+                    std::fs::read(&path).expect("live") == replayed,
+                    "{group}/{name:?} differs between live and recorded analysis"
+                );
+                files += 1;
+            }
+        }
+        assert!(files >= 10, "{group}: {files} files");
+        let (cols, rows) = csv(&live.join("timeseries.csv"));
+        // T on Haff's line with the first Sonine zeta per collision: one snapshot of 2
+        // runs of 4556 spheres has an sd of T about 1.2 % / sqrt(2) (tests/md3d.rs);
+        // 4 % at every tau in [1, 10] (the relaxation of a2 from 0 shifts ln T by
+        // 2 (zeta_eff - zeta0) tau, 0.1 % at tau 10).
+        for r in rows.iter().filter(|r| field(&cols, r, "tau") >= 1.0) {
+            let tau = field(&cols, r, "tau");
+            let haff = (-2.0 * zeta * tau).exp();
+            let t = field(&cols, r, "temperature");
+            assert!(
+                (t / haff - 1.0).abs() < 0.04,
+                "{group} tau {tau}: T {t}, Haff {haff}"
+            );
+        }
+        // The grid fields do not exist in 3D: empty.
+        assert!(
+            rows.iter().all(|r| r[5].is_empty() && r[7].is_empty()),
+            "{group}"
+        );
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(live.join("summary.json")).expect("summary"),
+        )
+        .expect("json");
+        // a2 over the plateau [5, 10]: a2_vne = -0.01456; per snapshot and run the sd of a2
+        // is about 0.014 (the runs' scatter in timeseries.csv), 12 snapshot-runs: SE 0.004;
+        // 4 SE.
+        let a2 = s["a2_hcs"].as_f64().expect("a2_hcs");
+        assert!((a2 - dim.a2_vne(alpha)).abs() < 0.016, "{group}: a2 {a2}");
+        // The measured cooling rate over [5, 10]: zeta_eff within 3 %.
+        let z = s["zeta_star_measured"].as_f64().expect("zeta");
+        assert!((z / zeta - 1.0).abs() < 0.03, "{group}: zeta {z}");
+        // The collision rate against Enskog's 4 n g0 sqrt(pi T) (Boltzmann's for DSMC).
+        let rate = s["collision_rate_elastic_over_theory"]
+            .as_f64()
+            .expect("rate");
+        assert!((rate - 1.0).abs() < 0.02, "{group}: rate {rate}");
+        assert_eq!(s["box_mfp"].as_f64(), Some(10.0), "{group}");
+        assert_eq!(s["absent"]["tau_star"], "field_grid_2d_only", "{group}");
+        // <phi>/pi per window near the HCS value 0.560871 (elastic 0.560660): a window
+        // holds 2 x 5 x 4556 collisions, per-collision sd 0.2 (units of pi), SE 0.00094; 4 SE.
+        let want = dim.phi_mean_over_pi(dim.a2_vne(alpha));
+        let (cols, rows) = csv(&live.join("collisional.csv"));
+        assert!(rows.len() >= 3, "{group}: {} windows", rows.len());
+        for r in &rows {
+            let phi = field(&cols, r, "phi_mean_over_pi");
+            assert!(
+                (phi - want).abs() < 0.004,
+                "{group}: <phi>/pi {phi}, want {want}"
+            );
+            // P(b) proportional to b: the chi-square (19 dof) of the two runs' mean.
+            let chi2 = field(&cols, r, "b_chi2");
+            assert!(chi2 < 43.8, "{group}: b chi2 {chi2}");
+        }
+    }
+}

@@ -422,4 +422,109 @@ mod tests {
             s.p_b
         );
     }
+
+    /// K collisions of an elastic gas of spheres at T = 1 from the collision kernel (pair
+    /// rate proportional to |g|, sigma_hat over the hemisphere facing g with weight
+    /// cos chi: sin^2 chi uniform, azimuth uniform), and the real time they take for N
+    /// spheres at density n with contact value g0: dt = K / (N nu / 2),
+    /// nu = 4 n sigma^2 g0 sqrt(pi T).
+    fn kernel3(k: usize, n: f64, density: f64, g0: f64, seed: u64) -> (Vec<WireRecord3>, f64) {
+        use glam::DVec3;
+        let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let v0 = 2f64.sqrt();
+        let gauss = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+            DVec3::new(
+                r.sample(StandardNormal),
+                r.sample(StandardNormal),
+                r.sample(StandardNormal),
+            )
+        };
+        let mut out = Vec::with_capacity(k);
+        while out.len() < k {
+            let (vi, vj) = (gauss(&mut r), gauss(&mut r));
+            let g = vi - vj;
+            if r.random::<f64>() * 14.0 > g.length() {
+                continue; // rate proportional to |g| (|g| > 14 has weight ~1e-20)
+            }
+            let gh = g.normalize();
+            let sin = r.random::<f64>().sqrt();
+            let cos = (1.0 - sin * sin).sqrt();
+            let e1 = gh.any_orthonormal_vector();
+            let e2 = gh.cross(e1);
+            let az = 2.0 * PI * r.random::<f64>();
+            let perp = e1 * az.cos() + e2 * az.sin();
+            // sigma_hat from j to i, against g: g . s = -|g| cos chi.
+            let s = -(gh * cos + perp * sin);
+            // The engine's record (velocities over v0), in its wire form.
+            let c = crate::engine::CollisionRecord {
+                ci: vi / v0,
+                cj: vj / v0,
+                sigma_hat: s,
+                v0,
+                restitution: 1.0,
+                i: 0,
+                j: 1,
+                time: 0.0,
+                tau: 0.0,
+            };
+            out.push(WireRecord3::from_engine(&c, 0.0));
+        }
+        let nu = Dim::Three.boltzmann_collision_frequency(density, 1.0) * g0;
+        (out, k as f64 / (n * nu / 2.0))
+    }
+
+    #[test]
+    fn the_elastic_kernel_of_spheres_gives_the_3d_theory_values() {
+        let k = 200_000;
+        let dim = Dim::Three;
+        let density = 0.05;
+        let (n, g0) = (4556.0, dim.g0(density));
+        let (recs, dt) = kernel3(k, n, density, g0, 12);
+        let mut sums = IntervalSums::new(dim);
+        recs.iter().for_each(|r| sums.add3(r, 1.0));
+        let s = sums.finish(n, density, dt);
+        // <phi>/pi = 0.560660 (theory.md §10.5); per-collision sd about 0.2 (units of pi),
+        // SE 0.00045 with K = 200000; 4 SE.
+        let want = dim.phi_mean_elastic_over_pi();
+        assert!((want - 0.560660).abs() < 1e-6, "{want}");
+        assert!(
+            (s.phi_mean_over_pi - want).abs() < 0.0018,
+            "phi {}",
+            s.phi_mean_over_pi
+        );
+        // Gamma: elastic and uncorrelated, 0; per-collision sd below 0.7, SE 0.0016; 4 SE.
+        assert!(s.gamma.abs() < 0.0064, "Gamma {}", s.gamma);
+        // |b| with density 8|b|: chi-square with 19 dof below 43.8 with probability 0.999.
+        assert!(s.b_chi2 < 43.8, "b chi2 {}", s.b_chi2);
+        // P(b) per bin against the law at the bin centre (linear: exact on average), 4 SE
+        // of the bin's count.
+        for (j, p) in s.p_b.iter().enumerate() {
+            let b = (j as f64 + 0.5) / (2.0 * B_BINS as f64);
+            let law = dim.p_b_elastic(b);
+            let count = k as f64 * law / (2.0 * B_BINS as f64);
+            assert!(
+                (p - law).abs() < 4.0 * law / count.sqrt(),
+                "bin {j}: P(b) {p}, law {law}"
+            );
+        }
+        // Eq. (g) over the sphere's shell: 1/w has a logarithmic variance as in 2D (cos chi
+        // has density 2 cos chi, 1/w^2 weighs it by 1/cos^2); relative SE about
+        // sqrt((ln K + 1.2)/(2 pi K)) = 0.33 %, 2 % is ample and 6 times below the 2D
+        // denominator's error (a factor 2).
+        assert!(
+            (s.g_contact / g0 - 1.0).abs() < 0.02,
+            "g {} want {g0}",
+            s.g_contact
+        );
+        // P(phi) at [90, 95) degrees: P_el(92.5 deg) of spheres, about 0.52; SE about
+        // 1.2 % of it; the bin average differs from the centre value by the curvature
+        // only. 4 SE.
+        let centre = (PHI_BINS as f64 / 2.0 + 0.5) * PI / PHI_BINS as f64;
+        let p_el = dim.p_phi_elastic(centre);
+        assert!(
+            (s.p_phi[PHI_BINS / 2] / p_el - 1.0).abs() < 0.05,
+            "P(phi) {} want {p_el}",
+            s.p_phi[PHI_BINS / 2]
+        );
+    }
 }
