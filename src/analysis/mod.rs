@@ -46,7 +46,7 @@ impl Analyzer {
 }
 
 /// The (scene, engine) groups of a ledger and the copies that stand for their runs
-/// (measured runs only: 3D runs are audited, not analysed yet).
+/// (every run that is measured: 2D and 3D alike).
 pub fn groups(
     ledger: &Ledger<run::RunAnalysis>,
 ) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
