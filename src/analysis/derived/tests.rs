@@ -189,3 +189,67 @@ fn a_clustered_gas_without_tau_st_has_no_plateau_values() {
     );
     assert_eq!(s["windows"]["hcs_plateau"], serde_json::json!([5.0, null]));
 }
+
+#[test]
+fn a_synthetic_hcs_of_spheres_gives_the_3d_cooling_rate_and_a2() {
+    // Four 3D runs whose T follows Haff's law with the first Sonine zeta_eff = 0.063103
+    // per collision (alpha = 0.9) and a2 = a2_vne = -0.01456, with 1 % and 0.01 noise per
+    // snapshot (tau -5 to 30). Over the plateau [5, 30] the slope of ln T has SE
+    // 0.01 / sqrt(26 * 650) / 2 per run (sum of squares of tau about 1460), tiny: 1e-4 on
+    // zeta is 25 SE of the mean of four; a2 averages 26 x 4 values, SE 0.001; 4 SE.
+    use crate::analysis::fields::SnapshotStats;
+    use crate::analysis::run::Row;
+    use crate::theory::Dim;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let dim = Dim::Three;
+    let (zeta, a2) = (dim.zeta_eff(0.9, dim.a2_vne(0.9)), dim.a2_vne(0.9));
+    let l = dim.box_side(0.05, 10.0);
+    let runs: Vec<RunAnalysis> = (0..4)
+        .map(|seed| {
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let noise = Normal::new(0.0, 1.0).expect("normal");
+            let mut r = started(RunAnalysis::default());
+            if let Some(s) = r.start.as_mut() {
+                (s.dimension, s.box_side, s.particles) = (3, l, 4556);
+            }
+            for k in -5..=30i64 {
+                let tau = k as f64;
+                let t = (-2.0 * zeta * tau.max(0.0)).exp() * (1.0 + 0.01 * noise.sample(&mut rng));
+                let stats = SnapshotStats {
+                    temperature: t,
+                    temperature_granular: f64::NAN,
+                    a2: a2 + 0.01 * noise.sample(&mut rng),
+                    delta: f64::NAN,
+                    n_max: f64::NAN,
+                    delta_u: f64::NAN,
+                };
+                let row = Row {
+                    tau,
+                    time: tau,
+                    collisions: 0,
+                    stats,
+                };
+                r.rows.insert(k, row);
+            }
+            r
+        })
+        .collect();
+    let refs: Vec<&RunAnalysis> = runs.iter().collect();
+    let s = crate::analysis::summary::summary("s", "md", &refs);
+    let z = s.numbers.zeta_star_measured.expect("zeta").value;
+    assert!((z / zeta - 1.0).abs() < 0.005, "zeta {z}, want {zeta}");
+    assert!((zeta - 0.063103).abs() < 1e-6, "{zeta}");
+    let a = s.numbers.a2_hcs.expect("a2").value;
+    assert!((a - a2).abs() < 0.004, "a2 {a}, want {a2}");
+    // L over lambda_H of the summary's density (N / L^3 here: the run start's metadata
+    // is not a scene's).
+    let (b, n) = (s.box_mfp.expect("box"), s.density.expect("density"));
+    assert!((n - 4556.0 / (l * l * l)).abs() < 1e-12, "density {n}");
+    assert!((b - l / dim.lambda_h(n)).abs() < 1e-9, "box_mfp {b}");
+    assert_eq!(
+        s.absent.tau_star,
+        Some(crate::analysis::summary::Absent::FieldGrid2dOnly)
+    );
+    assert!(s.numbers.t_over_haff_at_tau_star.is_none());
+}
