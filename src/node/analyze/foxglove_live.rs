@@ -111,11 +111,28 @@ impl FoxgloveLive {
     /// positions as one `foxglove.PointCloud` (at most one per snapshot; encoded only
     /// while a client is subscribed). 2D snapshots are left alone.
     pub fn snapshot(&mut self, rk: &RunKey, h: &Header, s: &Snapshot) {
+        if s.dimension != 3 {
+            return;
+        }
+        let key = (rk.clone(), h.producer);
+        let topic = format!("particles/{}/{}/{}", rk.scene, rk.engine, rk.run);
+        let Some(ch) = self.channel(
+            &topic,
+            fox::POINT_CLOUD_SCHEMA_NAME,
+            fox::POINT_CLOUD_SCHEMA,
+        ) else {
+            return;
+        };
+        // Nobody watching: no copy of the particles is made (a client that subscribes
+        // gets the next whole snapshot).
+        if !ch.has_sinks() {
+            self.clouds.remove(&key);
+            return;
+        }
         let Ok((pos, _)) = s.points::<glam::DVec3>() else {
             return;
         };
         let n = s.particles as usize;
-        let key = (rk.clone(), h.producer);
         let c = self.clouds.entry(key.clone()).or_insert_with(|| Cloud {
             index: s.index,
             parts: BTreeSet::new(),
@@ -143,18 +160,8 @@ impl FoxgloveLive {
         let Some(c) = self.clouds.remove(&key) else {
             return;
         };
-        let topic = format!("particles/{}/{}/{}", rk.scene, rk.engine, rk.run);
-        let Some(ch) = self.channel(
-            &topic,
-            fox::POINT_CLOUD_SCHEMA_NAME,
-            fox::POINT_CLOUD_SCHEMA,
-        ) else {
-            return;
-        };
-        if ch.has_sinks() {
-            let frame = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
-            ch.log(fox::point_cloud(h.wall_ns, &frame, &c.xyz).as_bytes());
-        }
+        let frame = format!("{}/{}/{}", rk.scene, rk.engine, rk.run);
+        ch.log(fox::point_cloud(h.wall_ns, &frame, &c.xyz).as_bytes());
     }
 
     /// Serves one field-map message.
