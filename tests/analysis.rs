@@ -255,10 +255,15 @@ fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
         // 4 SE.
         let a2 = s["a2_hcs"].as_f64().expect("a2_hcs");
         assert!((a2 - dim.a2_vne(alpha)).abs() < 0.016, "{group}: a2 {a2}");
-        // The measured cooling rate over [5, 10]: zeta_eff within 3 %.
+        // The measured cooling rate over [5, 10]: zeta_eff within 3 %. One run's slope over
+        // [5, 10] scatters by 1.0 % (MD) and 0.8 % (DSMC) of zeta (sd over 10 runs of this
+        // scene, measured), so the mean of 2 runs has SE 0.7 %: 3 % is 4 SE.
         let z = s["zeta_star_measured"].as_f64().expect("zeta");
         assert!((z / zeta - 1.0).abs() < 0.03, "{group}: zeta {z}");
-        // The collision rate against Enskog's 4 n g0 sqrt(pi T) (Boltzmann's for DSMC).
+        // The collision rate against Enskog's 4 n g0 sqrt(pi T) (Boltzmann's for DSMC),
+        // over the warm-up: 2 x 5 x 4556 / 2 = 46 000 collisions, SE 0.45 % (tests/md3d.rs
+        // measured 0.3 % for 1e5), and Carnahan-Starling's g0 off by < 0.3 %: 2 % is 4 SE
+        // plus that.
         let rate = s["collision_rate_elastic_over_theory"]
             .as_f64()
             .expect("rate");
