@@ -26,6 +26,7 @@
 //! - Elastic: nu = 4 n sigma^2 sqrt(pi T) per particle (2 n sigma sqrt(pi T) in 2D); the
 //!   3D Maxwellian has v^2 / 2T ~ Gamma(3/2), per-snapshot SD of a2 sqrt(8 / (15 N)).
 
+use crate::dsmc_physics::output_on_threads;
 use crate::util::{mean_se, slope};
 use glam::{DVec2, DVec3};
 use gran_node::engine::dsmc::{
@@ -402,44 +403,14 @@ fn auto_picks_the_model_by_the_3d_critical_length() {
     assert!(why.contains("L_c = 25.3"), "{why}");
 }
 
-/// Everything a 3D run reports, as bytes.
-#[derive(Default)]
-struct Bytes(Vec<u8>);
-
-impl Observer<DVec3> for Bytes {
-    fn on_collision(&mut self, c: &CollisionRecord<DVec3>) {
-        for v in [c.ci, c.cj, c.sigma_hat] {
-            v.to_array()
-                .iter()
-                .for_each(|x| self.0.extend_from_slice(&x.to_le_bytes()));
-        }
-        self.0.extend_from_slice(&c.v0.to_le_bytes());
-        self.0.extend_from_slice(&c.i.to_le_bytes());
-    }
-    fn on_snapshot(&mut self, s: &Snapshot<'_, DVec3>) -> Control {
-        for v in s.pos.iter().chain(s.vel) {
-            v.to_array()
-                .iter()
-                .for_each(|x| self.0.extend_from_slice(&x.to_le_bytes()));
-        }
-        Control::Continue
-    }
-}
-
 #[test]
 fn one_and_two_threads_give_identical_3d_output() {
     let mut p = params(Dimension::Three, 20_000, 0.9, Model::Spatial, 8.0, 9);
     p.tau_max = 3.0;
-    let with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let mut b = Bytes::default();
-        pool.install(|| Dsmc3::new(p).run(&mut b));
-        b.0
-    };
-    let (one, two) = (with(1), with(2));
+    let (one, two) = (
+        output_on_threads::<DVec3>(p, 1),
+        output_on_threads::<DVec3>(p, 2),
+    );
     assert!(one.len() > 1_000_000);
     assert!(one == two, "1 and 2 threads differ");
 }

@@ -2,8 +2,9 @@
 //! a2, convergence in the time step and cell occupancy, the guards, the stable box in
 //! the spatial model, and thread-count independence.
 
-use gran_node::engine::dsmc::{Dsmc, DsmcKnobs, DsmcParams, DsmcReport, Model};
-use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot};
+use glam::DVec2;
+use gran_node::engine::dsmc::{Dsmc, DsmcCore, DsmcKnobs, DsmcParams, DsmcReport, Model};
+use gran_node::engine::{CollisionRecord, Control, Observer, Snapshot, Vector};
 use gran_node::theory;
 
 /// Per snapshot: tau, T, a2, real time, collisions; plus the last velocities.
@@ -261,41 +262,52 @@ fn the_spatial_model_below_l_c_stays_homogeneous() {
     assert!((m / ideal - 1.0).abs() < 0.03, "delta {m} vs {ideal}");
 }
 
-/// Everything a run reports, as bytes.
+/// Every number an engine reports, as bytes (for comparisons of whole runs).
 #[derive(Default)]
-struct Bytes(Vec<u8>);
+pub struct Bytes(pub Vec<u8>);
 
-impl Observer for Bytes {
-    fn on_collision(&mut self, c: &CollisionRecord) {
-        for v in [c.ci.x, c.ci.y, c.cj.x, c.cj.y, c.sigma_hat.x, c.v0, c.tau] {
-            self.0.extend_from_slice(&v.to_le_bytes());
+impl Bytes {
+    fn eat(&mut self, xs: &[f64]) {
+        xs.iter()
+            .for_each(|x| self.0.extend_from_slice(&x.to_le_bytes()));
+    }
+}
+
+impl<V: Vector> Observer<V> for Bytes {
+    fn on_collision(&mut self, c: &CollisionRecord<V>) {
+        for v in [c.ci, c.cj, c.sigma_hat] {
+            self.eat(v.as_slice());
         }
+        self.eat(&[c.v0, c.tau]);
         self.0.extend_from_slice(&c.i.to_le_bytes());
     }
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
-        for (p, v) in s.pos.iter().zip(s.vel) {
-            for x in [p.x, p.y, v.x, v.y] {
-                self.0.extend_from_slice(&x.to_le_bytes());
-            }
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
+        for v in s.pos.iter().chain(s.vel) {
+            self.eat(v.as_slice());
         }
         Control::Continue
     }
+}
+
+/// The whole output of a DSMC run of `p` on a pool of `threads` threads.
+pub fn output_on_threads<V: Vector>(p: DsmcParams, threads: usize) -> Vec<u8> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let mut b = Bytes::default();
+    pool.install(|| DsmcCore::<V>::new(p).run(&mut b));
+    b.0
 }
 
 #[test]
 fn one_and_two_threads_give_identical_output() {
     let mut p = params(50_000, 0.9, Model::Spatial, 20.0, 9);
     p.tau_max = 5.0;
-    let with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let mut b = Bytes::default();
-        pool.install(|| Dsmc::new(p).run(&mut b));
-        b.0
-    };
-    let (one, two) = (with(1), with(2));
+    let (one, two) = (
+        output_on_threads::<DVec2>(p, 1),
+        output_on_threads::<DVec2>(p, 2),
+    );
     assert!(one.len() > 1_000_000);
     assert!(one == two, "1 and 2 threads differ");
 }

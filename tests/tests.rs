@@ -10,7 +10,7 @@ mod cli;
 mod config_files;
 mod docs;
 mod dsmc3d;
-mod dsmc_physics;
+pub mod dsmc_physics;
 mod engine_contract;
 mod engine_faults;
 mod export;
