@@ -19,7 +19,8 @@
 //! (v1 for 2D, byte for byte as always; v2 for 3D). An engine of another dimension than
 //! the run start's stops the run with an error. 3D runs send no reduced snapshots: with
 //! [`RunStream::with_full_every`] they send full dumps at every k-th snapshot and
-//! nothing between.
+//! nothing between (scene files refuse such a 3D scene: `output.full_snapshot_every`
+//! must equal `snapshot_every` there).
 
 use super::blob::{self, Record, WireVector};
 use super::{
