@@ -210,15 +210,56 @@ fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
     let alpha = 0.9;
     let zeta = dim.zeta_eff(alpha, dim.a2_vne(alpha));
     assert!((zeta - 0.063103).abs() < 1e-6, "{zeta}");
+    // The report: the 3D theory beside the numbers, the nine figures (3 to 5 from the
+    // cubic field grid), and for each group the slice and projection strips and their
+    // animations.
+    let report = std::fs::read_to_string(out.join("index.html")).expect("report");
+    let g_hcs = format!("g_HCS = {:.4}", dim.g_hcs(0.05, alpha));
+    for want in ["L_c = 25.30 λ_H", "ζ_eff = 0.0631", &g_hcs] {
+        assert!(report.contains(want), "report lacks {want:?}");
+    }
+    assert!(
+        !report.contains("L_c = 23.36"),
+        "a 2D theory value in a 3D report"
+    );
+    for group in ["a3-md/md", "a3-dsmc/dsmc"] {
+        let g = out.join("analysis").join(group);
+        for stem in ["fig3_delta", "fig4_n_max", "fig5_delta_u"] {
+            let svg = std::fs::read_to_string(g.join(format!("{stem}.svg"))).expect("figure");
+            assert!(
+                svg.contains("polyline") || svg.contains("circle"),
+                "{group}/{stem} empty"
+            );
+        }
+        for view in ["slice", "projection"] {
+            for f in ["density", "vorticity"] {
+                let stem = format!("maps/run-0-{view}-{f}");
+                let png = std::fs::read(g.join(format!("{stem}.png"))).expect("strip");
+                let gif = std::fs::read(g.join(format!("{stem}.gif"))).expect("animation");
+                assert!(
+                    png.starts_with(b"\x89PNG") && gif.starts_with(b"GIF8"),
+                    "{stem}"
+                );
+                let src = format!("analysis/{group}/{stem}.png");
+                assert!(report.contains(&src), "report lacks {src}");
+            }
+        }
+    }
     for group in ["a3-md/md", "a3-dsmc/dsmc"] {
         let live = out.join("analysis").join(group);
-        // live = replay, byte for byte: every file of the group (tables, summary, figures).
+        // live = replay, byte for byte: every file of the group (tables, summary, figures,
+        // and the map strips and animations).
         let mut files = 0;
-        for e in std::fs::read_dir(&live).expect("live group") {
+        let maps = live.join("maps");
+        let entries = std::fs::read_dir(&live)
+            .expect("live group")
+            .chain(std::fs::read_dir(&maps).expect("live maps"));
+        for e in entries {
             let path = e.expect("entry").path();
             if path.is_file() {
-                let name = path.file_name().expect("name");
-                let replayed = std::fs::read(replay.join(group).join(name)).expect("replayed");
+                let rel = path.strip_prefix(&live).expect("under the group");
+                let name = rel.as_os_str();
+                let replayed = std::fs::read(replay.join(group).join(rel)).expect("replayed");
                 assert!(
                     std::fs::read(&path).expect("live") == replayed,
                     "{group}/{name:?} differs between live and recorded analysis"
@@ -226,7 +267,7 @@ fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
                 files += 1;
             }
         }
-        assert!(files >= 10, "{group}: {files} files");
+        assert!(files >= 26, "{group}: {files} files");
         let (cols, rows) = csv(&live.join("timeseries.csv"));
         // T on Haff's line with the first Sonine zeta per collision: one snapshot of 2
         // runs of 4556 spheres has an sd of T about 1.2 % / sqrt(2) (tests/md3d.rs);
@@ -241,11 +282,30 @@ fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
                 "{group} tau {tau}: T {t}, Haff {haff}"
             );
         }
-        // The grid fields do not exist in 3D: empty.
-        assert!(
-            rows.iter().all(|r| r[5].is_empty() && r[7].is_empty()),
-            "{group}"
-        );
+        // The fields on the 6^3 grid of a stable box (grid_side_3d(4556): 21 spheres a
+        // cell) stay at their warm-up noise level. Measured over the 10 runs of this scene
+        // to tau 30 (300 snapshot-runs): delta/delta_el 1.006, sd 0.050 a run and
+        // snapshot; delta_u/delta_u^el 1.033 (the HCS's slow rise below L_c), sd 0.063;
+        // n_M/n_H 1.594, sd 0.098 (the largest of 216 Poisson(21) cells: skewed). So the
+        // mean of 2 runs at each snapshot is within 4 SE (0.14, 0.18 + 0.03) of 1, and the
+        // mean n_M/n_H over tau in [1, 10] (20 snapshot-runs, SE 0.022) within 0.09.
+        let mut n_max = Vec::new();
+        for r in rows.iter().filter(|r| field(&cols, r, "tau") >= 1.0) {
+            let tau = field(&cols, r, "tau");
+            let d = field(&cols, r, "delta_over_el");
+            let du = field(&cols, r, "delta_u_over_el");
+            assert!(
+                (d - 1.0).abs() < 0.14,
+                "{group} tau {tau}: delta/delta_el {d}"
+            );
+            assert!(
+                (du - 1.0).abs() < 0.21,
+                "{group} tau {tau}: delta_u/el {du}"
+            );
+            n_max.push(field(&cols, r, "n_max"));
+        }
+        let m = n_max.iter().sum::<f64>() / n_max.len() as f64;
+        assert!((m - 1.594).abs() < 0.09, "{group}: mean n_M/n_H {m}");
         let s: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(live.join("summary.json")).expect("summary"),
         )
@@ -269,7 +329,8 @@ fn a_real_3d_run_is_analysed_to_theory_and_its_recording_to_the_same_files() {
             .expect("rate");
         assert!((rate - 1.0).abs() < 0.02, "{group}: rate {rate}");
         assert_eq!(s["box_mfp"].as_f64(), Some(10.0), "{group}");
-        assert_eq!(s["absent"]["tau_star"], "field_grid_2d_only", "{group}");
+        // A stable box: its density contrast never leaves the noise, so no onset.
+        assert_eq!(s["absent"]["tau_star"], "no_clustering", "{group}");
         // <phi>/pi per window near the HCS value 0.560871 (elastic 0.560660): a window
         // holds 2 x 5 x 4556 collisions, per-collision sd 0.2 (units of pi), SE 0.00094; 4 SE.
         let want = dim.phi_mean_over_pi(dim.a2_vne(alpha));

@@ -28,6 +28,10 @@ pub struct FieldMap {
     pub flow: Vec<[f32; 2]>,
     /// Mean free path lambda_H over the cell side.
     pub cells_per_lambda: f64,
+    /// The vorticity magnitude |curl j| per cell where it comes precomputed (the slice
+    /// and projection of a 3D snapshot, [`super::maps3`]); None for disks, whose
+    /// vorticity is the signed scalar of [`FieldMap::vorticity`].
+    pub magnitude: Option<Vec<f32>>,
 }
 
 /// Cells per side for maps of about one lambda_H = 1 / (2 sqrt 2 n) per cell.
@@ -89,6 +93,7 @@ impl FieldMap {
             count: vec![0.0; side * side],
             flow: vec![[0.0; 2]; side * side],
             cells_per_lambda: lambda / (l / side as f64),
+            magnitude: None,
         }
     }
 
@@ -110,8 +115,12 @@ impl FieldMap {
         self.flow.iter().map(|&p| f(p)).collect()
     }
 
-    /// The vorticity of j per cell, in units of n_H v0 / lambda_H.
+    /// The vorticity of j per cell, in units of n_H v0 / lambda_H: signed for disks, its
+    /// magnitude for a view of a 3D snapshot.
     pub fn vorticity(&self) -> Vec<f64> {
+        if let Some(m) = &self.magnitude {
+            return m.iter().map(|&w| f64::from(w)).collect();
+        }
         let (s, j) = (self.side, self.momentum());
         let at = |x: usize, y: usize| j[(y % s) * s + (x % s)];
         let mut w = vec![0.0; s * s];

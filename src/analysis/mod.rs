@@ -11,6 +11,7 @@ pub mod collisions;
 pub mod derived;
 pub mod fields;
 pub mod maps;
+pub mod maps3;
 pub mod run;
 pub mod stats;
 pub mod summary;

@@ -11,14 +11,16 @@
 //! when it comes. At most [`OPEN_PARTS`] snapshots are being joined at once.
 //!
 //! 3D runs (wire format v2) are measured by the same rows and windows: a snapshot gives
-//! T and a2 ([`super::fields::sphere_stats`]; the fields of the 30 x 30 grid and the
-//! field maps are 2D only), a collision record the 3D forms of the collisional averages
+//! its row on the cubic field grid ([`super::fields::sphere_stats`],
+//! [`super::fields::grid_side_3d`]) and its slice and projection maps
+//! ([`super::maps3`]), a collision record the 3D forms of the collisional averages
 //! ([`IntervalSums::add3`]).
 
 use super::collisions::{IntervalStats, IntervalSums};
 use super::fields::CellStats;
 use super::fields::{GRID, SnapshotStats, snapshot_stats};
 use super::maps::{FieldMap, fine_side};
+use super::maps3::{Views, fine_side_3d};
 use crate::protocol::blob::WireVector;
 use crate::protocol::ledger::{Bounds, Tally};
 use crate::protocol::meta::SceneMeta;
@@ -90,12 +92,18 @@ pub struct RunAnalysis {
 /// A run's field maps, by snapshot index. Fine maps are kept at every `stride`-th
 /// snapshot from the first; when more than [`Maps::MAX_FINE`] are held, the stride
 /// doubles and those off it are dropped (evenly spaced, bounded: a strip shows seven).
+/// A 3D run's maps are the mid-plane slices ([`super::maps3`]) in `coarse` and `fine`,
+/// and its projections in `projected` and `projected_fine`.
 #[derive(Debug, Default)]
 pub struct Maps {
-    /// 30 x 30, from full snapshots and cell sums alike.
+    /// 30 x 30 (3D: the field grid), from full snapshots and cell sums alike.
     pub coarse: BTreeMap<i64, FieldMap>,
     /// About one lambda_H per cell, from full snapshots only.
     pub fine: BTreeMap<i64, FieldMap>,
+    /// A 3D run's projections on the field grid (empty for disks).
+    pub projected: BTreeMap<i64, FieldMap>,
+    /// A 3D run's projections on the fine grid, beside `fine` (empty for disks).
+    pub projected_fine: BTreeMap<i64, FieldMap>,
     /// Index of the first fine map, and the spacing of those kept.
     fine_grid: Option<(i64, i64)>,
 }
@@ -104,17 +112,29 @@ impl Maps {
     /// Most fine maps held per run.
     pub const MAX_FINE: usize = 2 * crate::analysis::maps::STRIP_PANELS;
 
-    fn add_fine(&mut self, index: i64, m: FieldMap) {
+    /// Whether a fine map of snapshot `index` is kept (the first index seen starts the
+    /// grid).
+    fn keeps_fine(&mut self, index: i64) -> bool {
         let (first, stride) = *self.fine_grid.get_or_insert((index, 1));
-        if (index - first).rem_euclid(stride) != 0 {
+        (index - first).rem_euclid(stride) == 0
+    }
+
+    fn add_fine(&mut self, index: i64, m: FieldMap, projected: Option<FieldMap>) {
+        if !self.keeps_fine(index) {
             return;
         }
         self.fine.insert(index, m);
-        if self.fine.len() > Self::MAX_FINE {
+        if let Some(p) = projected {
+            self.projected_fine.insert(index, p);
+        }
+        if self.fine.len() > Self::MAX_FINE
+            && let Some((first, stride)) = self.fine_grid
+        {
             let stride = stride.saturating_mul(2);
             self.fine_grid = Some((first, stride));
-            self.fine
-                .retain(|&k, _| (k - first).rem_euclid(stride) == 0);
+            let on = |k: &i64| (k - first).rem_euclid(stride) == 0;
+            self.fine.retain(|k, _| on(k));
+            self.projected_fine.retain(|k, _| on(k));
         }
     }
 }
@@ -245,11 +265,10 @@ impl RunAnalysis {
     fn snapshot(&mut self, h: &Header, s: &crate::protocol::Snapshot) {
         let l = self.start.as_ref().map_or(0.0, |st| st.box_side);
         if self.dim() == Dim::Three {
-            if let Some((_, vel)) = join(&mut self.parts3, s)
+            if let Some((pos, vel)) = join(&mut self.parts3, s)
                 && l > 0.0
             {
-                let stats = super::fields::sphere_stats(&vel, s.velocity_scale);
-                self.insert(h.tau, s.index, s.time, s.collisions, stats);
+                self.snapshot3(h.tau, s, l, &pos, &vel);
             }
             return;
         }
@@ -262,10 +281,36 @@ impl RunAnalysis {
         let stats = snapshot_stats(&pos, &vel, l, s.velocity_scale);
         let n = self.meta.density().unwrap_or(pos.len() as f64 / (l * l));
         let fine = FieldMap::of_particles(h.tau, &pos, &vel, (l, n), fine_side(l, n));
-        self.maps.add_fine(s.index, fine);
+        self.maps.add_fine(s.index, fine, None);
         let coarse = FieldMap::of_particles(h.tau, &pos, &vel, (l, n), GRID);
         self.maps.coarse.insert(s.index, coarse);
         self.insert(h.tau, s.index, s.time, s.collisions, stats);
+    }
+
+    /// A whole 3D snapshot: its row on the cubic field grid, and its maps.
+    fn snapshot3(
+        &mut self,
+        tau: f64,
+        s: &crate::protocol::Snapshot,
+        l: f64,
+        pos: &[DVec3],
+        vel: &[DVec3],
+    ) {
+        let n = self
+            .meta
+            .density()
+            .unwrap_or(pos.len() as f64 / (l * l * l));
+        let side = super::fields::grid_side_3d(n * l * l * l);
+        let stats = super::fields::sphere_stats(pos, vel, l, side, s.velocity_scale);
+        let coarse = Views::of(tau, pos, vel, (l, n), side);
+        self.maps.coarse.insert(s.index, coarse.slice);
+        self.maps.projected.insert(s.index, coarse.projection);
+        if self.maps.keeps_fine(s.index) {
+            let fine = Views::of(tau, pos, vel, (l, n), fine_side_3d(l, n));
+            self.maps
+                .add_fine(s.index, fine.slice, Some(fine.projection));
+        }
+        self.insert(tau, s.index, s.time, s.collisions, stats);
     }
 
     /// One snapshot's row (a full and a reduced snapshot of the same index give the
@@ -387,7 +432,7 @@ mod tests {
         let mut m = Maps::default();
         for k in 0..100 {
             let map = FieldMap::of_particles(k as f64, &[], &[], (10.0, 0.05), 30);
-            m.add_fine(k, map);
+            m.add_fine(k, map, None);
             assert!(m.fine.len() <= Maps::MAX_FINE);
         }
         let idx: Vec<i64> = m.fine.keys().copied().collect();

@@ -1,7 +1,8 @@
 //! Field figures: strips of density and vorticity maps, and their animations.
 //!
 //! Owns: which snapshots a strip shows ([`panels`]), the colour scales (density
-//! sequential from 0, vorticity diverging about 0, shared by every panel of a figure),
+//! sequential from 0, vorticity diverging about 0 or, for the magnitudes of 3D views,
+//! sequential from 0; shared by every panel of a figure),
 //! the colour bar, the flow arrows on a coarser grid, and writing the PNG strips and the
 //! GIF animations. The maps come from `analysis::maps`.
 
@@ -45,20 +46,28 @@ impl Field {
         }
     }
 
-    fn label(self) -> &'static str {
+    /// The colour bar's label; a vorticity range from 0 is a magnitude's.
+    fn label(self, (lo, _): (f64, f64)) -> &'static str {
         match self {
             Self::Density => "n / n_H",
+            Self::Vorticity if lo >= 0.0 => "|vorticity| (n_H v0 / lambda_H)",
             Self::Vorticity => "vorticity (n_H v0 / lambda_H)",
         }
     }
 
     /// The shared colour range of these maps: density from 0 to its 99.9th percentile,
-    /// vorticity symmetric to the 99th percentile of |w| (values beyond saturate).
+    /// vorticity symmetric to the 99th percentile of |w| (values beyond saturate), or
+    /// from 0 to it for the magnitudes of 3D views.
     fn range(self, maps: &[&FieldMap]) -> (f64, f64) {
         let all: Vec<f64> = maps.iter().flat_map(|m| self.values(m)).collect();
+        let magnitude = maps.iter().any(|m| m.magnitude.is_some());
         match self {
             // To the 99.9th percentile: one packed cell must not wash out the clusters.
             Self::Density => (0.0, percentile(all, 0.999).max(1.0)),
+            Self::Vorticity if magnitude => {
+                let q = percentile(all, 0.99);
+                (0.0, if q > 0.0 { q } else { 1.0 })
+            }
             Self::Vorticity => {
                 let q = percentile(all.iter().map(|w| w.abs()).collect(), 0.99);
                 let q = if q > 0.0 { q } else { 1.0 };
@@ -71,6 +80,7 @@ impl Field {
         let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
         match self {
             Self::Density => ramp(&VIRIDIS, t),
+            Self::Vorticity if lo >= 0.0 => ramp(&MAGNITUDE, t),
             Self::Vorticity => ramp(&DIVERGING, t),
         }
     }
@@ -91,6 +101,8 @@ const VIRIDIS: [(u8, u8, u8); 5] = [
     (94, 201, 98),
     (253, 231, 37),
 ];
+/// Anchors of a white-to-dark-red sequential map (vorticity magnitudes).
+const MAGNITUDE: [(u8, u8, u8); 4] = [(250, 250, 245), (252, 174, 96), (215, 48, 31), (103, 0, 13)];
 /// Anchors of a blue-white-red diverging map.
 const DIVERGING: [(u8, u8, u8); 3] = [(59, 76, 192), (242, 242, 242), (180, 4, 38)];
 
@@ -312,7 +324,7 @@ fn colour_bar(root: &Area, field: Field, (lo, hi): (f64, f64), (x0, y0): (i32, i
         root.draw(&Text::new(format!("{v:.2}"), (x0 + 18, y), font.clone()))?;
     }
     root.draw(&Text::new(
-        field.label().to_string(),
+        field.label((lo, hi)).to_string(),
         (x0 - 100, y0 + PANEL + 10),
         font,
     ))

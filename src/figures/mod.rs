@@ -4,10 +4,11 @@
 //! builder), which curves each figure shows (run averages with +-1 SE bands) and the
 //! reference lines drawn with them
 //! (Haff's law with the paper's zeta*, the Sonine a2, g_HCS per MD density, the elastic
-//! <phi> and P(phi)), in the dimension of the first table (3D runs: 3D Haff, Sonine a2,
-//! g_HCS with Carnahan-Starling, elastic law of spheres; their figures of the 30 x 30
-//! density field, 3 to 5, have no points and are not drawn). Several scenes and engines on one figure share its axes, as the
-//! paper overlays MD and DSMC. Rendering is [`chart`]'s.
+//! <phi> and P(phi)), in each dimension the tables have (3D runs: 3D Haff, Sonine a2,
+//! g_HCS with Carnahan-Starling, elastic law of spheres; their fields 3 to 5 on the cubic
+//! grid; a figure holding disks and spheres draws both sets of lines, each labelled 2D or
+//! 3D). Several scenes and engines on one figure share its axes, as the paper overlays MD
+//! and DSMC. Rendering is [`chart`]'s.
 //!
 //! | file | paper | shows |
 //! |---|---|---|
@@ -61,8 +62,32 @@ pub struct Ctx<'a> {
     summaries: &'a [&'a Summary],
     alpha: f64,
     tau_end: f64,
-    /// The dimension of the theory lines: the first table's.
-    dim: theory::Dim,
+    /// The dimensions of the tables, each once (first table's first): one set of theory
+    /// lines each.
+    dims: Vec<theory::Dim>,
+}
+
+impl Ctx<'_> {
+    /// Each dimension with the suffix of its theory lines' labels ("" when there is one).
+    fn dims(&self) -> impl Iterator<Item = (theory::Dim, &'static str)> + '_ {
+        let many = self.dims.len() > 1;
+        self.dims.iter().map(move |&d| {
+            let tag = match (many, d) {
+                (false, _) => "",
+                (true, theory::Dim::Two) => " (2D)",
+                (true, theory::Dim::Three) => " (3D)",
+            };
+            (d, tag)
+        })
+    }
+}
+
+/// A table's dimension.
+fn dim_of(t: &Table) -> theory::Dim {
+    t.start
+        .as_ref()
+        .and_then(|s| theory::Dim::from_d(usize::from(s.dimension)))
+        .unwrap_or_default()
 }
 
 /// One figure: its file stem, text, axes, where the legend goes (the corner its curves
@@ -213,11 +238,12 @@ pub fn charts(t: &[&Table], summaries: &[&Summary]) -> Vec<(&'static str, Chart)
             .filter_map(|x| x.snapshots.last())
             .map(|r| r.tau)
             .fold(0.0, f64::max),
-        dim: t
-            .iter()
-            .find_map(|x| x.start.as_ref())
-            .and_then(|s| theory::Dim::from_d(usize::from(s.dimension)))
-            .unwrap_or_default(),
+        dims: t.iter().fold(Vec::new(), |mut v, x| {
+            if !v.contains(&dim_of(x)) {
+                v.push(dim_of(x));
+            }
+            v
+        }),
     };
     SPECS
         .iter()
@@ -258,31 +284,35 @@ fn snap(c: &Ctx<'_>, f: fn(&SnapshotRow) -> Est, mark: Mark) -> Vec<Series> {
 
 /// Fig. 1: T with its band, and Haff's law with the paper's zeta*.
 fn energy(c: &Ctx<'_>) -> Vec<Series> {
-    let z = c.dim.zeta0(c.alpha);
     let mut s = snap(c, |r| r.temperature, Mark::Band);
-    s.push(Series {
-        label: format!("Haff, zeta* = {z:.4}"),
-        points: (0..=100)
-            .map(|i| {
-                let tau = c.tau_end * f64::from(i) / 100.0;
-                (tau, theory::haff_temperature(tau, z), 0.0)
-            })
-            .collect(),
-        mark: Mark::Dashed,
-        color: 5,
-    });
+    for (k, (dim, tag)) in c.dims().enumerate() {
+        let z = dim.zeta0(c.alpha);
+        s.push(Series {
+            label: format!("Haff, zeta* = {z:.4}{tag}"),
+            points: (0..=100)
+                .map(|i| {
+                    let tau = c.tau_end * f64::from(i) / 100.0;
+                    (tau, theory::haff_temperature(tau, z), 0.0)
+                })
+                .collect(),
+            mark: Mark::Dashed,
+            color: 5 + k,
+        });
+    }
     s
 }
 
 /// Fig. 2: a2 with its band, and the first-Sonine value.
 fn a2(c: &Ctx<'_>) -> Vec<Series> {
     let mut s = snap(c, |r| r.a2, Mark::Band);
-    let v = c.dim.a2_vne(c.alpha);
-    s.push(flat(
-        &format!("Sonine a2 (van Noije-Ernst) = {v:.4}"),
-        v,
-        (0.0, c.tau_end),
-    ));
+    for (dim, tag) in c.dims() {
+        let v = dim.a2_vne(c.alpha);
+        s.push(flat(
+            &format!("Sonine a2 (van Noije-Ernst) = {v:.4}{tag}"),
+            v,
+            (0.0, c.tau_end),
+        ));
+    }
     s
 }
 
@@ -295,10 +325,15 @@ fn density(t: &Table) -> Option<f64> {
     t.meta.density().or(Some(f64::from(s.particles) / volume))
 }
 
-/// "MD, n = 0.05": the engine and the density.
+/// "MD, n = 0.05": the engine and the density ("MD 3D, n = 0.05" for spheres).
 fn label(t: &Table) -> String {
+    let d = if dim_of(t) == theory::Dim::Three {
+        " 3D"
+    } else {
+        ""
+    };
     match density(t) {
-        Some(n) => format!("{}, n = {}", t.engine.to_uppercase(), short(n)),
+        Some(n) => format!("{}{d}, n = {}", t.engine.to_uppercase(), short(n)),
         None => format!("{} {}", t.scene, t.engine),
     }
 }
@@ -388,8 +423,10 @@ fn phi_mean(c: &Ctx<'_>) -> Vec<Series> {
         .iter()
         .filter_map(|x| x.windows.last().map(|w| centre(x, w)))
         .fold(0.0, f64::max);
-    let el = c.dim.phi_mean_elastic_over_pi();
-    s.push(flat(&format!("elastic, {el:.4}"), el, (0.0, end)));
+    for (dim, tag) in c.dims() {
+        let el = dim.phi_mean_elastic_over_pi();
+        s.push(flat(&format!("elastic, {el:.4}{tag}"), el, (0.0, end)));
+    }
     s
 }
 
@@ -440,12 +477,13 @@ fn p_phi(c: &Ctx<'_>) -> Vec<Series> {
                 color: k,
             });
         }
+        let dim = dim_of(x);
         s.push(Series {
             label: "elastic theory".into(),
             points: (0..=100)
                 .map(|i| {
                     let f = f64::from(i) / 100.0;
-                    (f, c.dim.p_phi_elastic(f * std::f64::consts::PI), 0.0)
+                    (f, dim.p_phi_elastic(f * std::f64::consts::PI), 0.0)
                 })
                 .collect(),
             mark: Mark::Dashed,
@@ -475,7 +513,7 @@ pub fn caption(stem: &str) -> &'static str {
              growth marks the onset of clustering (τ_st)."
         }
         "fig4_n_max" => {
-            "The densest of the 30 × 30 cells over n_H: it leaves its noise band when \
+            "The densest cell of the field grid (30 × 30 for disks) over n_H: it leaves its noise band when \
              clusters form."
         }
         "fig5_delta_u" => {

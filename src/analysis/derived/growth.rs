@@ -1,6 +1,6 @@
 //! The growth rate s_n of the largest cell density, two ways.
 //!
-//! Owns, per run, with y = n_M/n_H - 1 on the 30 x 30 grid, b the run's homogeneous
+//! Owns, per run, with y = n_M/n_H - 1 on the field grid (30 x 30 for disks), b the run's homogeneous
 //! noise level of y (its warm-up mean: the maximum of 900 noisy cells) and y~ the
 //! three-point running mean of y:
 //! - [`literal`]: the paper's estimator, n_M = n_H + C e^(s_n tau): the least-squares
@@ -8,15 +8,16 @@
 //!   tau\* where y~ reaches [`END_LEVEL`] (n_M = 5 n_H). Where clusters are still at the
 //!   noise level, y is the noise maximum, flat: the slope is biased low, by more the
 //!   fewer the particles per cell (measured on synthetic fields with a known rate of
-//!   0.163 in `truth.rs`, 30 runs each: -46 % for N = 16000, -23 % for 64000, -3.3 %
-//!   for 2.048e6, each +- 2 % or less).
+//!   0.163 in `truth.rs`, 30 runs each: -48 % for N = 16000, -24 % for 64000, -3.3 %
+//!   for 2.048e6, each +- 2 % or less; on the 20^3 grid of a 3D scene of 149000
+//!   spheres, -51 % at 18.6 a cell and -17 % at 164).
 //! - [`corrected`]: the noise-corrected estimator: a fit of y = e + C e^(s tau) (e, C
 //!   and s free, e within [0, b]: what the noise adds to the cluster's peak cell) over
 //!   [start, end], start the first snapshot where y~ reaches [`START_OVER_NOISE`] times
 //!   b (the cluster stands out of the noise), end the first snapshot at least Delta tau
 //!   later where y~ reaches [`END_LEVEL`] (no fit when 2.5 b is above it: fewer than
-//!   about 4000 disks in the 900 cells). On the same fields: -3.5 +- 4.0 %,
-//!   +0.5 +- 1.7 %, +0.5 +- 0.3 %. Subtracting b itself from tau\* on (the earlier rule)
+//!   about 4000 disks in the 900 cells). On the same fields: -5.3 +- 4.7 %,
+//!   +1.7 +- 1.8 %, +0.5 +- 0.3 % (3D: +8.1 +- 5.1 %, +0.9 +- 1.3 %). Subtracting b itself from tau\* on (the earlier rule)
 //!   was biased high by +57 %, +58 %, +12 %: once the cluster dominates, the noise adds
 //!   far less than b to its peak.
 

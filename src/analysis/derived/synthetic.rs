@@ -11,6 +11,7 @@
 
 use crate::analysis::fields::{CellStats, CellSums, GRID};
 use crate::analysis::run::{Row, RunAnalysis};
+use crate::engine::Vector;
 use glam::DVec2;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal, Poisson};
@@ -51,22 +52,32 @@ impl Growth {
     }
 }
 
-/// The cluster's shape on the grid: a periodic Gaussian ridge 1.5 cells across and 5
-/// along, centred at a random cell, shifted to zero mean and scaled to a peak of 1.
-fn shape(rng: &mut Xoshiro256PlusPlus) -> Vec<f64> {
-    let g = GRID as f64;
-    let (cx, cy) = (rng.random::<f64>() * g, rng.random::<f64>() * g);
-    let along_x = rng.random::<bool>();
-    let (wx, wy) = if along_x { (5.0, 1.5) } else { (1.5, 5.0) };
-    let periodic = |d: f64| {
-        let d = d.rem_euclid(g);
-        d.min(g - d)
+/// The cluster's shape on a grid of `side`^`d` cells: a periodic Gaussian ridge (a tube
+/// in 3D) 1.5 cells across and 5 along one random axis, centred at a random point,
+/// shifted to zero mean and scaled to a peak of 1.
+fn shape(rng: &mut Xoshiro256PlusPlus, side: usize, d: usize) -> Vec<f64> {
+    let g = side as f64;
+    let centre: Vec<f64> = (0..d).map(|_| rng.random::<f64>() * g).collect();
+    // Disks: the draw of the 2D generator before it (along x or along y).
+    let along = if d == 2 {
+        usize::from(!rng.random::<bool>())
+    } else {
+        rng.random_range(0..d)
     };
-    let raw: Vec<f64> = (0..GRID * GRID)
+    let periodic = |x: f64| {
+        let x = x.rem_euclid(g);
+        x.min(g - x)
+    };
+    let raw: Vec<f64> = (0..side.pow(d as u32))
         .map(|c| {
-            let (x, y) = ((c % GRID) as f64 + 0.5, (c / GRID) as f64 + 0.5);
-            let (dx, dy) = (periodic(x - cx) / wx, periodic(y - cy) / wy);
-            (-(dx * dx + dy * dy)).exp()
+            let r2: f64 = (0..d)
+                .map(|k| {
+                    let x = ((c / side.pow(k as u32)) % side) as f64 + 0.5;
+                    let w = if k == along { 5.0 } else { 1.5 };
+                    (periodic(x - centre[k]) / w).powi(2)
+                })
+                .sum();
+            (-r2).exp()
         })
         .collect();
     let mean = raw.iter().sum::<f64>() / raw.len() as f64;
@@ -74,13 +85,21 @@ fn shape(rng: &mut Xoshiro256PlusPlus) -> Vec<f64> {
     raw.iter().map(|v| (v - mean) / top).collect()
 }
 
-/// One run's density fields, snapshots at every integer tau in [-20, 150]; a2 = 0 and no
-/// flow. Each run's cluster starts up to 5 tau earlier or later (runs differ).
+/// One run's density fields on the paper's 30 x 30 grid ([`clusters_on`] for disks).
 pub fn clusters(growth: Growth, seed: u64) -> RunAnalysis {
+    clusters_on::<DVec2>(growth, GRID, seed)
+}
+
+/// One run's density fields on `side`^d cells (d of `V`), snapshots at every integer tau
+/// in [-20, 150]; a2 = 0 and no flow. Each run's cluster starts up to 5 tau earlier or
+/// later (runs differ).
+pub fn clusters_on<V: Vector>(growth: Growth, side: usize, seed: u64) -> RunAnalysis {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let f = shape(&mut rng);
+    let f = shape(&mut rng, side, V::D);
     let shift = (rng.random::<f64>() - 0.5) * 10.0;
-    let mean = growth.particles / (GRID * GRID) as f64;
+    let mean = growth.particles / f.len() as f64;
+    // A Maxwellian's <v^2> and <v^4> per particle, so that a2 = 0: d and d (d + 2).
+    let d = V::D as f64;
     let mut r = RunAnalysis::default();
     for k in -20i64..=150 {
         let tau = k as f64;
@@ -92,10 +111,10 @@ pub fn clusters(growth: Growth, seed: u64) -> RunAnalysis {
                 Poisson::new(mu).expect("poisson").sample(&mut rng)
             })
             .collect();
-        let sums = CellSums {
-            sum_v: vec![DVec2::ZERO; count.len()],
-            sum_v2: count.iter().map(|c| 2.0 * c).collect(),
-            sum_v4: count.iter().map(|c| 8.0 * c).collect(),
+        let sums = CellSums::<V> {
+            sum_v: vec![V::ZERO; count.len()],
+            sum_v2: count.iter().map(|c| d * c).collect(),
+            sum_v4: count.iter().map(|c| d * (d + 2.0) * c).collect(),
             count,
         };
         insert(&mut r, k, sums.stats(1.0));

@@ -247,9 +247,11 @@ fn a_synthetic_hcs_of_spheres_gives_the_3d_cooling_rate_and_a2() {
     let (b, n) = (s.box_mfp.expect("box"), s.density.expect("density"));
     assert!((n - 4556.0 / (l * l * l)).abs() < 1e-12, "density {n}");
     assert!((b - l / dim.lambda_h(n)).abs() < 1e-9, "box_mfp {b}");
+    // These rows carry no density field (NaN): no onset, so no tau*, for the reason a
+    // stable 2D gas has none.
     assert_eq!(
         s.absent.tau_star,
-        Some(crate::analysis::summary::Absent::FieldGrid2dOnly)
+        Some(crate::analysis::summary::Absent::NoClustering)
     );
     assert!(s.numbers.t_over_haff_at_tau_star.is_none());
 }

@@ -62,6 +62,58 @@ fn s_n_corrected_recovers_the_growth_rate_of_noisy_fields() {
     }
 }
 
+#[test]
+fn s_n_corrected_recovers_the_growth_rate_of_noisy_fields_on_the_3d_grid() {
+    // The same fields on the cubic grid of a 3D scene with N = 149000 real spheres
+    // (`nodes/3d-dsmc-unstable.toml`: grid_side_3d gives 20 an axis, 8000 cells), read
+    // with MD's count (18.6 a cell) and with that DSMC scene's 1.31e6 simulated spheres
+    // (164 a cell). 30 runs each; the corrected estimator must be within 3 SE of the
+    // truth (SE from the runs' own scatter), and the literal one biased low.
+    let side = crate::analysis::fields::grid_side_3d(149000.0);
+    assert_eq!(side, 20);
+    for (n, seed) in [(149000.0, 5000u64), (1.31072e6, 6000)] {
+        let runs: Vec<RunAnalysis> = (0..30)
+            .map(|s| {
+                super::synthetic::clusters_on::<glam::DVec3>(Growth::paper(n, RATE), side, seed + s)
+            })
+            .collect();
+        let c: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| growth::corrected(r, 5.0))
+            .map(|f| f.rate)
+            .collect();
+        let l: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| growth::literal(r, 45.0, 5.0))
+            .map(|f| f.rate)
+            .collect();
+        let b = runs[0].elastic_mean(|s| s.n_max - 1.0).unwrap_or(f64::NAN);
+        eprintln!(
+            "3D N {n}: noise level b {b:.3}, fits {} {}",
+            c.len(),
+            l.len()
+        );
+        assert!(
+            c.len() >= 28 && l.len() >= 28,
+            "N {n}: fits {} {}",
+            c.len(),
+            l.len()
+        );
+        let ((cm, csd, cse), (lm, _, lse)) = (stats(&c), stats(&l));
+        eprintln!(
+            "3D N {n}: s_n_corrected {cm:.4} +- {cse:.4} (sd {csd:.4}, bias {:+.1} %), \
+             s_n literal {lm:.4} +- {lse:.4} (bias {:+.1} %)",
+            100.0 * (cm / RATE - 1.0),
+            100.0 * (lm / RATE - 1.0)
+        );
+        assert!(
+            (cm - RATE).abs() < 3.0 * cse,
+            "N {n}: corrected {cm} +- {cse}"
+        );
+        assert!(lm < RATE - 3.0 * lse, "N {n}: literal {lm} +- {lse}");
+    }
+}
+
 /// tau\*, tau_st and their bootstrap errors for 10 runs of an a2 curve.
 fn ensemble(rise: f64, noise: f64, seed: u64) -> [(Option<f64>, Option<f64>); 2] {
     let runs: Vec<RunAnalysis> = (0..10)

@@ -21,9 +21,9 @@
 //!   `g_contact_hcs`: windows inside the plateau.
 //! - **3D runs** (spheres): the same numbers in their 3D forms (Haff's zeta* = (1 -
 //!   alpha^2)/3 per collision, Carnahan-Starling's g0, Enskog's 4 n sigma^2 g0 sqrt(pi
-//!   T), box_mfp = L / lambda_H with lambda_H = 1/(sqrt(2) pi n)). tau\*, tau_st, s_n
-//!   and the T/T_Haff read at them need the clustering onset of the 2D density field:
-//!   absent, `field_grid_2d_only`. No onset is detected, so the plateau is [5, end].
+//!   T), box_mfp = L / lambda_H with lambda_H = 1/(sqrt(2) pi n)); the fields behind
+//!   tau\*, tau_st, s_n and the T/T_Haff at them on the cubic grid of
+//!   [`super::fields::grid_side_3d`], by the same rules.
 
 mod schema;
 
@@ -175,7 +175,6 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
     let why = Why {
         clustered: super::derived::clustered(runs),
         md,
-        spheres,
     };
     let absent = Reasons::of(&numbers, |k| why.of(k));
     Summary {
@@ -203,8 +202,6 @@ pub fn summary(scene: &str, engine: &str, runs: &[&RunAnalysis]) -> Summary {
 struct Why {
     clustered: bool,
     md: bool,
-    /// A 3D run: no density field, so no clustering onset nor what follows from it.
-    spheres: bool,
 }
 
 impl Why {
@@ -214,9 +211,6 @@ impl Why {
         if key.starts_with("g_contact") && !self.md {
             Absent::MdOnly
         } else if of_clustering.iter().any(|p| key.starts_with(p)) {
-            if self.spheres {
-                return Absent::FieldGrid2dOnly;
-            }
             match self.clustered {
                 false => Absent::NoClustering,
                 true => Absent::NotFound,

@@ -170,10 +170,6 @@ pub enum Absent {
     MdOnly,
     /// No run of the scene was seen at all.
     NoRuns,
-    /// The number needs the 30 x 30 density field (the clustering onset), which 3D runs
-    /// do not have yet.
-    #[serde(rename = "field_grid_2d_only")]
-    FieldGrid2dOnly,
 }
 
 impl Absent {
@@ -185,7 +181,6 @@ impl Absent {
             Absent::WindowNotReached => "no complete window to measure it in",
             Absent::MdOnly => "MD only: DSMC has no pair correlation",
             Absent::NoRuns => "no run seen",
-            Absent::FieldGrid2dOnly => "needs the 2D density field: not measured for 3D runs",
         }
     }
 }

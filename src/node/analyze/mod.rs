@@ -15,6 +15,7 @@ use crate::analysis::run::RunAnalysis;
 use crate::analysis::summary::summary;
 use crate::analysis::{Analyzer, groups};
 use crate::bus::listen::{Handler, Options, drive};
+use crate::node::analyze::outputs::MapFiles;
 use crate::protocol::keys::{self, RunKey};
 use crate::protocol::ledger::Ledger;
 use crate::protocol::{Body, Header, Kind};
@@ -67,7 +68,7 @@ pub fn main(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         recordings(&a.input)?
     };
-    crate::node::analyze::outputs::write_all(&an.ledger, &a.out, true, a.all_animations)?;
+    crate::node::analyze::outputs::write_all(&an.ledger, &a.out, true, map_files(a))?;
     let clean = verdict(&an);
     match damage {
         Some(d) => Err(anyhow::anyhow!(d)),
@@ -88,6 +89,15 @@ fn verdict(an: &Analyzer) -> bool {
         eprintln!("gran-node analyze: {line}");
     }
     an.ledger.all_clean()
+}
+
+/// The field-map files of a final write.
+fn map_files(a: &AnalyzeArgs) -> MapFiles {
+    if a.all_animations {
+        MapFiles::AllRuns
+    } else {
+        MapFiles::Run0
+    }
 }
 
 /// The live analyzer's side of the listening driver.
@@ -118,13 +128,15 @@ impl Live<'_> {
         }
     }
 
-    fn write(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
-        crate::node::analyze::outputs::write_all(
-            ledger,
-            &self.a.out,
-            false,
-            self.a.all_animations,
-        )?;
+    /// Rewrites the outputs; the field maps only when `maps` (the `--every` rewrites:
+    /// at a run end the engines would wait while they are drawn).
+    fn write(&mut self, ledger: &Ledger<RunAnalysis>, maps: bool) -> anyhow::Result<()> {
+        let m = if maps {
+            map_files(self.a)
+        } else {
+            MapFiles::Skip
+        };
+        crate::node::analyze::outputs::write_all(ledger, &self.a.out, false, m)?;
         self.written = Instant::now();
         Ok(())
     }
@@ -147,7 +159,7 @@ impl Handler for Live<'_> {
     fn ended(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
         publish_summaries(&self.session, ledger);
         self.publish_maps(ledger);
-        self.write(ledger)
+        self.write(ledger, false)
     }
 
     fn lost(&mut self, ledger: &Ledger<RunAnalysis>, rk: &RunKey) -> anyhow::Result<()> {
@@ -160,7 +172,7 @@ impl Handler for Live<'_> {
              and no run end followed: incomplete at tau {tau:.2}; its summary says so",
             rk.scene, rk.engine, rk.run,
         );
-        self.write(ledger)
+        self.write(ledger, false)
     }
 
     fn tick(&mut self, ledger: &Ledger<RunAnalysis>) -> anyhow::Result<()> {
@@ -173,7 +185,7 @@ impl Handler for Live<'_> {
             .every
             .is_some_and(|e| self.written.elapsed().as_secs_f64() >= e)
         {
-            self.write(ledger)?;
+            self.write(ledger, true)?;
         }
         Ok(())
     }

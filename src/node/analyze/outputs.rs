@@ -16,15 +16,27 @@ use anyhow::Context;
 use std::io::Write;
 use std::path::Path;
 
+/// Which field-map files a write of the outputs includes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapFiles {
+    /// None: the live analyzer's rewrite at each run end (strips and animations of every
+    /// run cost as much as a small run, and the engines wait while it draws them).
+    Skip,
+    /// Strips of every run, animations of run 0.
+    Run0,
+    /// Strips and animations of every run.
+    AllRuns,
+}
+
 /// Writes every group's files under `out/<scene>/<engine>/`, the overlay figures of
 /// all groups under `out/figures/`, and the verdict on every copy of every run in
 /// `out/verdicts.json`; `announce` prints a line per group. The field maps go to
-/// `maps/` of each group (animations of run 0, or of all runs with `all_gifs`).
+/// `maps/` of each group, as `maps` says.
 pub fn write_all(
     ledger: &Ledger<RunAnalysis>,
     out: &Path,
     announce: bool,
-    all_gifs: bool,
+    maps: MapFiles,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let v = out.join("verdicts.json");
@@ -48,7 +60,10 @@ pub fn write_all(
         std::fs::write(&p, serde_json::to_string_pretty(&s)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;
         crate::figures::draw(&dir, &[(&t, &s)])?;
-        crate::node::analyze::map_files::write_group(&dir, &scene, &engine, &runs, all_gifs)?;
+        if maps != MapFiles::Skip {
+            let all = maps == MapFiles::AllRuns;
+            crate::node::analyze::map_files::write_group(&dir, &scene, &engine, &runs, all)?;
+        }
         if let Some(r) = crate::node::analyze::map_files::run_zero(&runs) {
             zeros.push((scene.clone(), engine.clone(), r));
         }
@@ -61,7 +76,9 @@ pub fn write_all(
         let all: Vec<_> = tables.iter().map(|(t, s)| (t, s)).collect();
         crate::figures::draw(&out.join("figures"), &all)?;
     }
-    crate::node::analyze::map_files::write_overlay(out, &zeros)?;
+    if maps != MapFiles::Skip {
+        crate::node::analyze::map_files::write_overlay(out, &zeros)?;
+    }
     Ok(())
 }
 
@@ -94,26 +111,6 @@ fn est(e: Est) -> String {
     format!("{},{}", e.value, e.err_or_zero())
 }
 
-/// Whether a table is of a 3D run: its fields of the 30 x 30 grid (delta, n_M,
-/// delta_u) do not exist and are written empty.
-fn spheres(t: &Table) -> bool {
-    t.start.as_ref().is_some_and(|s| s.dimension == 3)
-}
-
-/// A column of the 2D field grid: empty (value and error) for spheres.
-fn grid(e: Est, spheres: bool) -> String {
-    if spheres { ",".into() } else { est(e) }
-}
-
-/// A per-run value of the 2D field grid: empty for spheres.
-fn grid1(v: f64, spheres: bool) -> String {
-    if spheres {
-        String::new()
-    } else {
-        v.to_string()
-    }
-}
-
 fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
     let mut f = create(path)?;
     let mut body = || -> std::io::Result<()> {
@@ -122,7 +119,6 @@ fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
             "tau,temperature,temperature_err,a2,a2_err,delta_over_el,delta_over_el_err,\
              n_max,n_max_err,delta_u_over_el,delta_u_over_el_err,runs"
         )?;
-        let sph = spheres(t);
         for r in &t.snapshots {
             writeln!(
                 f,
@@ -130,9 +126,9 @@ fn write_timeseries(path: &Path, t: &Table) -> anyhow::Result<()> {
                 r.tau,
                 est(r.temperature),
                 est(r.a2),
-                grid(r.delta_over_el, sph),
-                grid(r.n_max, sph),
-                grid(r.delta_u_over_el, sph),
+                est(r.delta_over_el),
+                est(r.n_max),
+                est(r.delta_u_over_el),
                 r.runs
             )?;
         }
@@ -202,7 +198,6 @@ fn write_runs(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
             let run = r.start.as_ref().map_or(0, |s| s.run);
             let d = r.elastic_mean(|s| s.delta).unwrap_or(f64::NAN);
             let du = r.elastic_mean(|s| s.delta_u).unwrap_or(f64::NAN);
-            let sph = r.start.as_ref().is_some_and(|s| s.dimension == 3);
             for x in r.rows.values() {
                 let s = &x.stats;
                 writeln!(
@@ -211,9 +206,9 @@ fn write_runs(path: &Path, runs: &[&RunAnalysis]) -> anyhow::Result<()> {
                     x.tau,
                     s.temperature,
                     s.a2,
-                    grid1(s.delta / d, sph),
-                    grid1(s.n_max, sph),
-                    grid1(s.delta_u / du, sph)
+                    s.delta / d,
+                    s.n_max,
+                    s.delta_u / du
                 )?;
             }
         }

@@ -120,12 +120,25 @@ pub fn write(dir: &Path, scenes: &[Scene], wall: f64, failures: &[String]) -> an
     std::fs::write(&p, out).with_context(|| format!("writing {}", p.display()))
 }
 
-/// The field strips of run 0 of each scene that has them, and links to the animations.
+/// The field strips of run 0 of each scene that has them (a 3D scene: its mid-plane
+/// slice and its projection), and links to the animations.
 fn fields(out: &mut String, dir: &Path, scenes: &[Scene]) {
     let mut any = false;
     for s in scenes {
         let maps = format!("analysis/{}/{}/maps", s.name, s.engine.as_str());
-        if !dir.join(&maps).join("run-0-density.png").is_file() {
+        let views: Vec<(&str, &str)> = [
+            ("", ""),
+            ("slice-", "mid-plane slice: "),
+            ("projection-", "projection along z: "),
+        ]
+        .into_iter()
+        .filter(|(v, _)| {
+            dir.join(&maps)
+                .join(format!("run-0-{v}density.png"))
+                .is_file()
+        })
+        .collect();
+        if views.is_empty() {
             continue;
         }
         if !any {
@@ -133,12 +146,14 @@ fn fields(out: &mut String, dir: &Path, scenes: &[Scene]) {
             any = true;
         }
         let _ = writeln!(out, "<h3>{} ({})</h3>", html(&s.name), s.engine);
-        for f in ["density", "vorticity"] {
-            let _ = writeln!(
-                out,
-                "<p><img class=\"strip\" src=\"{maps}/run-0-{f}.png\" alt=\"{f}, run 0\"> \
-                 <a href=\"{maps}/run-0-{f}.gif\">animation</a></p>"
-            );
+        for (v, name) in views {
+            for f in ["density", "vorticity"] {
+                let _ = writeln!(
+                    out,
+                    "<p>{name}<img class=\"strip\" src=\"{maps}/run-0-{v}{f}.png\" \
+                     alt=\"{name}{f}, run 0\"> <a href=\"{maps}/run-0-{v}{f}.gif\">animation</a></p>"
+                );
+            }
         }
     }
 }

@@ -15,7 +15,8 @@ use std::fmt::Write as _;
 /// The paper's numbers for a scene: (tau_st, tau*, s_n), by engine and density; only
 /// for the paper's geometry (alpha = 0.9, L = 80 lambda_H).
 fn paper(s: &Scene) -> Option<[f64; 3]> {
-    if (s.restitution - 0.9).abs() > 1e-9 || (s.box_mfp - 80.0).abs() > 1e-6 {
+    let disks = s.dimension == theory::Dim::Two;
+    if !disks || (s.restitution - 0.9).abs() > 1e-9 || (s.box_mfp - 80.0).abs() > 1e-6 {
         return None;
     }
     match s.engine {
@@ -59,12 +60,13 @@ fn row(out: &mut String, what: &str, unit: &str, ours: &str, paper: &str, theory
 const TAU: &str = "τ (collisions / N)";
 const ONE: &str = "1 (ratio)";
 
-/// The table of one scene, with its reading above it.
+/// The table of one scene, with its reading above it; theory in the scene's dimension
+/// (the paper's column is for its 2D scenes only).
 pub fn table(out: &mut String, s: &Scene, v: &Summary) {
     let (n, r) = (&v.numbers, &v.absent);
-    let a = s.restitution;
-    let a2 = theory::a2_vne(a);
-    let lc = theory::lc_over_lambda_h(a, a2);
+    let (a, dim) = (s.restitution, s.dimension);
+    let a2 = dim.a2_vne(a);
+    let lc = dim.lc_over_lambda_h(a, a2);
     let p = paper(s).map(|p| p.map(|x| format!("∼{x}")));
     let pick = |k: usize| p.as_ref().map_or("—".to_string(), |p| p[k].clone());
     let _ = writeln!(
@@ -79,7 +81,7 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
     row(out, "runs", "", &v.runs.to_string(), "", "");
     row(out, "τ_st", TAU, &num(n.tau_st, r.tau_st), &pick(0), "");
     row(out, "τ*", TAU, &num(n.tau_star, r.tau_star), &pick(1), "");
-    let s_perp = theory::s_perp(a, a2, s.box_mfp);
+    let s_perp = dim.s_perp(a, a2, s.box_mfp);
     row(
         out,
         "s_n (the paper's fit)",
@@ -101,8 +103,11 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
     let t_star = num(n.t_over_haff_at_tau_star, r.t_over_haff_at_tau_star);
     row(out, "T/T_Haff at τ*", ONE, &t_star, at_most, "");
     let zeta = (
-        format!("{:.4} (Haff line)", theory::zeta0(a)),
-        format!("ζ_eff = {:.4}", theory::zeta_eff(a, a2)),
+        match dim {
+            theory::Dim::Two => format!("{:.4} (Haff line)", dim.zeta0(a)),
+            theory::Dim::Three => String::new(),
+        },
+        format!("ζ_eff = {:.4}", dim.zeta_eff(a, a2)),
     );
     let z = num(n.zeta_star_measured, r.zeta_star_measured);
     row(out, "ζ* (HCS plateau)", "1 / τ", &z, &zeta.0, &zeta.1);
@@ -116,7 +121,7 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
         &sonine,
     );
     if s.engine == EngineKind::Md {
-        let g = format!("g_HCS = {:.4}", theory::g_hcs(s.density, a));
+        let g = format!("g_HCS = {:.4}", dim.g_hcs(s.density, a));
         row(
             out,
             "g(σ⁺) HCS",
@@ -125,7 +130,7 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
             "",
             &g,
         );
-        let g0 = format!("g0 = {:.4}", theory::g0_henderson(s.density));
+        let g0 = format!("g0 = {:.4}", dim.g0(s.density));
         row(
             out,
             "g(σ⁺) elastic",
@@ -135,9 +140,14 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
             &g0,
         );
     }
-    let phi = format!("{:.4}", theory::phi_mean_elastic_over_pi());
+    let phi = format!("{:.4}", dim.phi_mean_elastic_over_pi());
     let phi_el = num(n.phi_mean_elastic_over_pi, r.phi_mean_elastic_over_pi);
-    row(out, "⟨φ⟩_el / π", ONE, &phi_el, "0.59 (107°)", &phi);
+    let paper_phi = if dim == theory::Dim::Two {
+        "0.59 (107°)"
+    } else {
+        ""
+    };
+    row(out, "⟨φ⟩_el / π", ONE, &phi_el, paper_phi, &phi);
     let rate = num(
         n.collision_rate_elastic_over_theory,
         r.collision_rate_elastic_over_theory,
@@ -152,7 +162,7 @@ pub fn table(out: &mut String, s: &Scene, v: &Summary) {
 /// A few sentences saying what the numbers of one scene show, from the numbers alone.
 pub fn reading(s: &Scene, v: &Summary, lc: f64) -> String {
     let n = &v.numbers;
-    let a2 = theory::a2_vne(s.restitution);
+    let a2 = s.dimension.a2_vne(s.restitution);
     let mut text = format!(
         "Reading: L = {:.1} λ_H is {} L_c = {lc:.1} λ_H, so the homogeneous state is {}.",
         s.box_mfp,
@@ -160,7 +170,7 @@ pub fn reading(s: &Scene, v: &Summary, lc: f64) -> String {
         if s.box_mfp < lc { "stable" } else { "unstable" }
     );
     if let Some(z) = n.zeta_star_measured {
-        let zeta_eff = theory::zeta_eff(s.restitution, a2);
+        let zeta_eff = s.dimension.zeta_eff(s.restitution, a2);
         let _ = write!(
             text,
             " Cooling: ζ* = {:.4} against ζ_eff = {zeta_eff:.4}{}.",
