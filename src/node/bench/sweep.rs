@@ -20,6 +20,8 @@ fn bases(nodes: &Path) -> anyhow::Result<Bases> {
         unstable: one("unstable-dsmc.toml", EngineKind::Dsmc)?,
         paper_md: one("paper-md-n0.05.toml", EngineKind::Md)?,
         collapse: one("collapse.toml", EngineKind::Md)?,
+        md3: one("3d-small-hcs.toml", EngineKind::Md)?,
+        dsmc3: one("3d-dsmc-unstable.toml", EngineKind::Dsmc)?,
     })
 }
 
@@ -56,6 +58,7 @@ pub fn run(sweeps: &[Sweep], nodes: &Path, out: &Path, quick: bool) -> anyhow::R
         Sweep::Unstable,
         Sweep::Stability,
         Sweep::Density,
+        Sweep::Onset,
     ] {
         let Ok(reading) = std::fs::read_to_string(out.join(sw.name()).join("reading.txt")) else {
             continue;

@@ -168,6 +168,7 @@ pub fn charts(sweep: Sweep, points: &[Point]) -> Vec<(String, Chart)> {
         Sweep::Unstable => unstable(points),
         Sweep::Stability => super::maps::charts(points),
         Sweep::Density => super::density::charts(points),
+        Sweep::Onset => super::onset_charts::charts(points),
     }
 }
 

@@ -11,23 +11,28 @@
 pub mod charts;
 pub mod density;
 pub mod maps;
+pub mod onset;
+pub mod onset_charts;
 pub mod output;
 pub mod plan;
+pub mod shear;
 
 use crate::analysis::run::RunAnalysis;
 use crate::analysis::stats::Est;
 use crate::analysis::summary::{Numbers, Summary, summary};
 use crate::analysis::table::table;
 use crate::bus::publish::run_start;
-use crate::config::{EngineKind, Scene};
-use crate::engine::dsmc::Dsmc;
-use crate::engine::md::{Md, Outcome};
-use crate::engine::{CollisionRecord, Control, Observer, Snapshot};
+use crate::config::{Dimension, EngineKind, Scene};
+use crate::engine::dsmc::DsmcCore;
+use crate::engine::md::{MdCore, Outcome};
+use crate::engine::{CollisionRecord, Control, Observer, Snapshot, Vector};
+use crate::protocol::blob::WireVector;
 use crate::protocol::stream::{RunStream, Sink};
 use crate::protocol::{self, Kind};
 use crate::theory;
 use anyhow::Context;
 use cpu_time::ProcessTime;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -55,6 +60,13 @@ pub struct RunOutcome {
     pub tau: f64,
     /// DSMC guard warnings (each once, with the tau it first fired at).
     pub warnings: Vec<crate::engine::dsmc::Warning>,
+    /// The shear modes' R(tau) at every snapshot, warm-up included ([`shear::ratio`]).
+    pub shear: Vec<(f64, f64)>,
+    /// This run's clustering onset tau_cl ([`onset`]), None if it never clustered or
+    /// its density contrast is not measured (NaN).
+    pub onset: Option<f64>,
+    /// Whether the run's density contrast is measured (finite at some snapshot).
+    pub contrast_measured: bool,
 }
 
 /// What a variant gave.
@@ -159,11 +171,11 @@ impl Sink for Feed<'_> {
 
 /// Passes snapshots on and no collision records: the sweeps use the snapshot
 /// observables only, and records would cost more than the run.
-struct SnapshotsOnly<'a, O: Observer>(&'a mut O);
+struct SnapshotsOnly<'a, O>(&'a mut O);
 
-impl<O: Observer> Observer for SnapshotsOnly<'_, O> {
-    fn on_collision(&mut self, _: &CollisionRecord) {}
-    fn on_snapshot(&mut self, s: &Snapshot<'_>) -> Control {
+impl<V: Vector, O: Observer<V>> Observer<V> for SnapshotsOnly<'_, O> {
+    fn on_collision(&mut self, _: &CollisionRecord<V>) {}
+    fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         self.0.on_snapshot(s)
     }
     fn wants_collisions(&self) -> bool {
@@ -185,14 +197,18 @@ pub fn run_with_collisions(v: Variant) -> anyhow::Result<Point> {
 fn run_with(v: Variant, collisions: bool) -> anyhow::Result<Point> {
     let (cpu, wall) = (ProcessTime::now(), Instant::now());
     let s = &v.scene;
+    let one = |k| match (s.engine, s.dimension) {
+        (EngineKind::Md, Dimension::Two) => run_md::<DVec2>(s, k, collisions),
+        (EngineKind::Md, Dimension::Three) => run_md::<DVec3>(s, k, collisions),
+        (EngineKind::Dsmc, Dimension::Two) => run_dsmc::<DVec2>(s, k),
+        (EngineKind::Dsmc, Dimension::Three) => run_dsmc::<DVec3>(s, k),
+    };
     let results: Vec<(RunAnalysis, RunOutcome)> = match s.engine {
         EngineKind::Md => (0..s.runs)
             .into_par_iter()
-            .map(|k| run_md(s, k, collisions))
+            .map(one)
             .collect::<anyhow::Result<_>>()?,
-        EngineKind::Dsmc => (0..s.runs)
-            .map(|k| run_dsmc(s, k))
-            .collect::<anyhow::Result<_>>()?,
+        EngineKind::Dsmc => (0..s.runs).map(one).collect::<anyhow::Result<_>>()?,
     };
     let (wall, cpu) = (wall.elapsed().as_secs_f64(), cpu.elapsed().as_secs_f64());
     let (analyses, runs): (Vec<RunAnalysis>, Vec<RunOutcome>) = results.into_iter().unzip();
@@ -212,7 +228,7 @@ fn run_with(v: Variant, collisions: bool) -> anyhow::Result<Point> {
         .iter()
         .filter_map(|r| hcs_rate(r, s.density, end))
         .collect();
-    let onsets: Vec<f64> = refs.iter().filter_map(|r| onset(r)).collect();
+    let onsets: Vec<f64> = runs.iter().filter_map(|r| r.onset).collect();
     Ok(Point {
         unclustered: refs.len() - onsets.len(),
         onset: Est::of(&onsets).unwrap_or(Est::UNKNOWN),
@@ -227,14 +243,23 @@ fn run_with(v: Variant, collisions: bool) -> anyhow::Result<Point> {
     })
 }
 
-fn run_md(s: &Scene, k: u32, collisions: bool) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
+/// Runs MD replica `k` of `s` in `V::D` dimensions into its analysis.
+fn run_md<V: WireVector>(
+    s: &Scene,
+    k: u32,
+    collisions: bool,
+) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     let mut an = RunAnalysis::default();
     let start = run_start(s, EngineKind::Md, k);
     let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
-    let mut md = Md::new(s.md_params(k)).with_context(|| s.name.clone())?;
+    let mut md = MdCore::<V>::new(s.md_params(k)).with_context(|| s.name.clone())?;
+    let mut series = Vec::new();
     let r = match collisions {
-        true => md.run(&mut stream),
-        false => md.run(&mut SnapshotsOnly(&mut stream)),
+        true => md.run(&mut shear::Probe::new(&mut stream, &mut series)),
+        false => md.run(&mut shear::Probe::new(
+            SnapshotsOnly(&mut stream),
+            &mut series,
+        )),
     };
     let (code, outcome) = match r.outcome {
         Outcome::Completed => (0, "completed"),
@@ -247,15 +272,23 @@ fn run_md(s: &Scene, k: u32, collisions: bool) -> anyhow::Result<(RunAnalysis, R
         outcome,
         tau: r.tau,
         warnings: vec![],
+        onset: onset(&an),
+        contrast_measured: an.rows.values().any(|x| x.stats.delta.is_finite()),
+        shear: series,
     };
     Ok((an, o))
 }
 
-fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
+/// Runs DSMC replica `k` of `s` in `V::D` dimensions into its analysis.
+fn run_dsmc<V: WireVector>(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
     let mut an = RunAnalysis::default();
     let start = run_start(s, EngineKind::Dsmc, k);
     let mut stream = RunStream::new(Feed(&mut an), &start, 1)?.with_full_every(s.full_every);
-    let r = Dsmc::new(s.dsmc_params(k)).run(&mut SnapshotsOnly(&mut stream));
+    let mut series = Vec::new();
+    let r = DsmcCore::<V>::new(s.dsmc_params(k)).run(&mut shear::Probe::new(
+        SnapshotsOnly(&mut stream),
+        &mut series,
+    ));
     let outcome = match r.outcome {
         crate::engine::dsmc::Outcome::Completed => "completed",
         crate::engine::dsmc::Outcome::Stopped => "stopped",
@@ -270,12 +303,16 @@ fn run_dsmc(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, RunOutcome)> {
         outcome,
         tau: r.tau,
         warnings: r.warnings,
+        onset: onset(&an),
+        contrast_measured: an.rows.values().any(|x| x.stats.delta.is_finite()),
+        shear: series,
     };
     Ok((an, o))
 }
 
 /// First tau >= 10 where delta/n_H above the run's warm-up noise floor reaches
-/// [`CONTRAST`](crate::analysis::derived::CONTRAST).
+/// [`CONTRAST`](crate::analysis::derived::CONTRAST); None when it never does or the
+/// contrast is not measured (NaN rows, as 3D's without a density field).
 fn onset(r: &RunAnalysis) -> Option<f64> {
     use crate::analysis::derived::{CONTRAST, above_noise};
     let floor = r.elastic_mean(|s| s.delta).unwrap_or(0.0);

@@ -84,7 +84,7 @@ fn row(p: &Point, reference: Option<&Point>) -> String {
 pub fn write(dir: &Path, sweep: Sweep, points: &[Point]) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let reference = match sweep {
-        Sweep::Stability | Sweep::Density => None,
+        Sweep::Stability | Sweep::Density | Sweep::Onset => None,
         _ => points.first(),
     };
     let mut csv = String::from(HEADER) + "\n";
@@ -108,6 +108,17 @@ pub fn write(dir: &Path, sweep: Sweep, points: &[Point]) -> anyhow::Result<Strin
         for (name, text) in [
             ("density.csv", super::density::csv(points)),
             ("table.md", super::density::table(points)),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    if sweep == Sweep::Onset {
+        let series = super::onset::series(points);
+        let json = serde_json::to_string_pretty(&super::onset::json(&series))? + "\n";
+        for (name, text) in [
+            ("onset.csv", super::onset::csv(&series)),
+            ("onset.json", json),
         ] {
             let path = dir.join(name);
             std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
@@ -176,6 +187,7 @@ pub fn reading(sweep: Sweep, points: &[Point]) -> String {
         Sweep::Unstable => read_unstable(points),
         Sweep::Stability => read_stability(points),
         Sweep::Density => super::density::reading(points),
+        Sweep::Onset => super::onset::reading(points),
     }
 }
 

@@ -6,8 +6,9 @@
 //! particles, and MD over density (N = 800/n), against a converged DSMC reference.
 //! `stability`: MD over α and density with and without the TC model, and DSMC over Δt
 //! and cell size on the paper's box. `density`: MD and DSMC side by side at six
-//! densities in the paper's box ([`DENSITIES`]). `--quick` keeps a corner of each grid, with fewer
-//! particles and runs, for the tests.
+//! densities in the paper's box ([`DENSITIES`]). `onset`: MD and DSMC in 2D and 3D over
+//! box sizes around the critical length ([`super::onset::grid`]). `--quick` keeps a corner
+//! of each grid, with fewer particles and runs, for the tests.
 
 use super::Variant;
 use crate::config::{EngineKind, Scene};
@@ -25,6 +26,8 @@ pub enum Sweep {
     Stability,
     /// The paper's question as a curve: MD minus DSMC against density, n -> 0.
     Density,
+    /// Shear growth and clustering against the box size around L_c, 2D and 3D.
+    Onset,
 }
 
 impl Sweep {
@@ -35,6 +38,7 @@ impl Sweep {
             Sweep::Unstable => "unstable",
             Sweep::Stability => "stability",
             Sweep::Density => "density",
+            Sweep::Onset => "onset",
         }
     }
 }
@@ -52,16 +56,20 @@ pub struct Bases {
     pub paper_md: Scene,
     /// `nodes/collapse.toml` (α = 0.3, n = 0.5, N = 2000).
     pub collapse: Scene,
+    /// `nodes/3d-small-hcs.toml` (MD spheres, L = 10 λ_H, n = 0.05).
+    pub md3: Scene,
+    /// `nodes/3d-dsmc-unstable.toml` (DSMC spheres, spatial model, cells λ_H/2).
+    pub dsmc3: Scene,
 }
 
 /// A variant of `s` named `name`.
-fn named(s: &Scene, name: String) -> Scene {
+pub(super) fn named(s: &Scene, name: String) -> Scene {
     let mut s = s.clone();
     s.name = name;
     s
 }
 
-fn variant(group: &str, label: String, x: f64, y: f64, scene: Scene) -> Variant {
+pub(super) fn variant(group: &str, label: String, x: f64, y: f64, scene: Scene) -> Variant {
     Variant {
         group: group.into(),
         label,
@@ -103,6 +111,7 @@ pub fn variants(sweep: Sweep, b: &Bases, quick: bool) -> Vec<Variant> {
         Sweep::Unstable => unstable(b, quick),
         Sweep::Stability => stability(b, quick),
         Sweep::Density => density(b, quick),
+        Sweep::Onset => super::onset::grid(b, quick),
     }
 }
 
