@@ -301,3 +301,99 @@ fn a_scaling_baseline_runs_each_point_beside_this_build() {
         "{table}"
     );
 }
+
+/// The onset sweep's rows of onset.csv as (header -> value) maps.
+fn onset_rows(path: &std::path::Path) -> Vec<std::collections::BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).expect("onset.csv");
+    let mut lines = text.lines();
+    let head: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    lines
+        .map(|l| {
+            let v: Vec<String> = l.split(',').map(String::from).collect();
+            assert_eq!(v.len(), head.len(), "{l}");
+            head.iter().cloned().zip(v).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_quick_onset_sweep_finds_the_shear_instability_around_l_c() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("bench");
+    let o = bin()
+        .args(["bench", "--sweep", "onset", "--quick"])
+        .args(["--out", out.to_str().expect("utf-8")])
+        .output()
+        .expect("bench");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let d = out.join("onset");
+    for s in ["onset_growth_2d", "onset_growth_3d", "onset_tau_cl"] {
+        for ext in ["svg", "png"] {
+            let f = d.join(format!("{s}.{ext}"));
+            assert!(
+                f.metadata().is_ok_and(|m| m.len() > 1000),
+                "{}",
+                f.display()
+            );
+        }
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("onset.json")).expect("json"))
+            .expect("onset.json");
+    assert_eq!(json.as_array().map(Vec::len), Some(4), "{json}");
+    let index = std::fs::read_to_string(out.join("index.html")).expect("index");
+    assert!(index.contains("onset/index.html"), "{index}");
+    let reading = std::fs::read_to_string(d.join("reading.txt")).expect("reading");
+    let rows = onset_rows(&d.join("onset.csv"));
+    for series in ["MD 2D", "DSMC 2D", "MD 3D", "DSMC 3D"] {
+        let boxes: Vec<_> = rows.iter().filter(|r| r["series"] == series).collect();
+        assert_eq!(boxes.len(), 3, "{series}: {rows:?}");
+        // Below L_c (0.8 L_c) the shear mode is stable: R sits at the HCS's enhanced
+        // level 1/(1 - 0.64) = 2.8 (the quick runs peaked at 7) and a run "grows" only
+        // at R = 20, which 2D's R (a mean of two Exp variables) exceeds from a level of
+        // 2.8 with probability 2e-5 per independent snapshot (3D's six modes: less).
+        let small = boxes[0];
+        assert_eq!(num(small, "grown"), 0.0, "{small:?}");
+        // The largest box (1.5-2.4 L_c): every run grows, s > 0 by 5 SE (SE over the
+        // runs in 2D, the one run's regression SE in 3D; the quick runs gave 30-200 SE)
+        // and within 25 % of s_perp (measured 4-8 % below it: the window rule's own
+        // bias, bounded by 15 % in its unit test, and the spread over 2 runs, 2-10 %).
+        let big = boxes[2];
+        assert_eq!(num(big, "grown"), num(big, "runs"), "{big:?}");
+        let (s, se, st) = (num(big, "s"), num(big, "s_err"), num(big, "s_theory"));
+        assert!(s > 5.0 * se && (s / st - 1.0).abs() < 0.25, "{big:?}");
+        // A measured L_c for every series, within 25 % of its theory: the fits through
+        // 2 boxes (2D) and 2 boxes (3D) gave 2-10 % off with propagated errors of
+        // 0.3-2.2 lambda_H, so 25 % is 3 SE of the 2D fits.
+        let line = reading
+            .lines()
+            .find(|l| l.starts_with(&format!("{series}: ")))
+            .unwrap_or_else(|| panic!("{series} in {reading}"));
+        let series_json = json
+            .as_array()
+            .and_then(|a| a.iter().find(|x| x["series"] == series))
+            .expect("series in json");
+        let (lc, lc_theory) = (
+            series_json["lc"].as_f64(),
+            series_json["lc_theory"].as_f64().expect("theory"),
+        );
+        let lc = lc.unwrap_or_else(|| panic!("no L_c: {line}"));
+        assert!((lc / lc_theory - 1.0).abs() < 0.25, "{line}");
+        assert!(line.contains("measured L_c = "), "{line}");
+        // Clustering: below L_c no run clusters in 2D (where the contrast is measured;
+        // 3D's is NaN until the 3D field grid lands, then the same must hold); in the
+        // MD 2D box of 2.4 L_c both runs clustered, at tau 54 and 61 of 100.
+        if small["contrast_measured"] == "true" {
+            assert_eq!(num(small, "clustered"), 0.0, "{small:?}");
+        }
+        if series == "MD 2D" {
+            assert_eq!(num(big, "clustered"), num(big, "runs"), "{big:?}");
+        }
+    }
+}

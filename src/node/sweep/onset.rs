@@ -82,7 +82,7 @@ fn specs(quick: bool) -> Vec<Spec> {
             spec(Md, Two, 0.05, &[0.8, 1.6, 2.4], 2, 100.0, 0.0, 0.0),
             spec(Dsmc, Two, 0.05, &[0.8, 1.6, 2.4], 2, 100.0, 0.5, 8.0),
             spec(Md, Three, 0.2, &[0.8, 1.4, 2.0], 1, 100.0, 0.0, 0.0),
-            spec(Dsmc, Three, 0.05, &[0.8, 1.25, 1.6], 1, 100.0, 0.8, 2.0),
+            spec(Dsmc, Three, 0.05, &[0.8, 1.3, 1.5], 1, 100.0, 0.8, 2.0),
         ];
     }
     const F2: &[f64] = &[0.8, 1.2, 1.6, 2.4, 3.2];
@@ -278,7 +278,7 @@ fn line(p: &[(f64, f64, f64)]) -> Option<[f64; 7]> {
         );
     }
     let det = s * sxx - sx * sx;
-    if p.len() < 2 || !(det > 0.0) {
+    if p.len() < 2 || det.is_nan() || det <= 0.0 {
         return None;
     }
     let (a, m) = ((sxx * sy - sx * sxy) / det, (s * sxy - sx * sy) / det);

@@ -77,43 +77,7 @@ fn growth_chart(dim: Dimension, of: &[&Series]) -> Chart {
         .fold(f64::INFINITY, f64::min)
         * 0.95;
     let ys = y_range(of, x1);
-    let mut curves = Vec::new();
-    for x in of {
-        let c = color(x.engine);
-        curves.push(Curve {
-            label: format!("{} measured s (mean ± SE over runs)", x.group),
-            points: x
-                .boxes
-                .iter()
-                .filter_map(|b| b.s.map(|s| (b.x, s.0, s.1)))
-                .collect(),
-            mark: Mark::ErrorDots,
-            color: c,
-        });
-        curves.push(Curve {
-            label: format!("s⊥ theory, {}", theory_name(x)),
-            points: (0..=60)
-                .map(|i| {
-                    let l = x0 + (x1 - x0) * f64::from(i) / 60.0;
-                    (l, s_theory(x.engine, x.dim, x.n, l), 0.0)
-                })
-                .collect(),
-            mark: Mark::Line,
-            color: c,
-        });
-        let lc = x.lc_theory();
-        curves.push(vertical(
-            format!("L_c theory {lc:.1}"),
-            lc,
-            ys,
-            Mark::Dashed,
-            c,
-        ));
-        if let Ok(l) = &x.lc {
-            let label = format!("{} L_c measured {:.1} ± {:.1}", x.group, l.value, l.err);
-            curves.push(vertical(label, l.value, ys, Mark::Line, c));
-        }
-    }
+    let mut curves: Vec<Curve> = of.iter().flat_map(|x| curves_of(x, (x0, x1), ys)).collect();
     let none: Vec<(f64, f64, f64)> = of
         .iter()
         .flat_map(|x| x.boxes.iter().filter(|b| b.s.is_none()))
@@ -150,6 +114,46 @@ fn growth_chart(dim: Dimension, of: &[&Series]) -> Chart {
         series: curves,
         legend: Corner::UpperLeft,
     }
+}
+
+/// One series' measured points, theory curve and critical lengths.
+fn curves_of(x: &Series, (x0, x1): (f64, f64), ys: (f64, f64)) -> Vec<Curve> {
+    let mut curves = Vec::new();
+    let c = color(x.engine);
+    curves.push(Curve {
+        label: format!("{} measured s (mean ± SE over runs)", x.group),
+        points: x
+            .boxes
+            .iter()
+            .filter_map(|b| b.s.map(|s| (b.x, s.0, s.1)))
+            .collect(),
+        mark: Mark::ErrorDots,
+        color: c,
+    });
+    curves.push(Curve {
+        label: format!("s⊥ theory, {}", theory_name(x)),
+        points: (0..=60)
+            .map(|i| {
+                let l = x0 + (x1 - x0) * f64::from(i) / 60.0;
+                (l, s_theory(x.engine, x.dim, x.n, l), 0.0)
+            })
+            .collect(),
+        mark: Mark::Line,
+        color: c,
+    });
+    let lc = x.lc_theory();
+    curves.push(vertical(
+        format!("L_c theory {lc:.1}"),
+        lc,
+        ys,
+        Mark::Dashed,
+        c,
+    ));
+    if let Ok(l) = &x.lc {
+        let label = format!("{} L_c measured {:.1} ± {:.1}", x.group, l.value, l.err);
+        curves.push(vertical(label, l.value, ys, Mark::Line, c));
+    }
+    curves
 }
 
 fn tau_cl_chart(points: &[Point], all: &[Series]) -> Chart {
