@@ -386,12 +386,11 @@ fn the_quick_onset_sweep_finds_the_shear_instability_around_l_c() {
         let lc = lc.unwrap_or_else(|| panic!("no L_c: {line}"));
         assert!((lc / lc_theory - 1.0).abs() < 0.25, "{line}");
         assert!(line.contains("measured L_c = "), "{line}");
-        // Clustering: below L_c no run clusters in 2D (where the contrast is measured;
-        // 3D's is NaN until the 3D field grid lands, then the same must hold); in the
-        // MD 2D box of 2.4 L_c both runs clustered, at tau 54 and 61 of 100.
-        if small["contrast_measured"] == "true" {
-            assert_eq!(num(small, "clustered"), 0.0, "{small:?}");
-        }
+        // Clustering: the contrast is measured in 2D and 3D (the cubic field grid), and
+        // below L_c no run clusters; in the MD 2D box of 2.4 L_c both runs clustered, at
+        // tau 54 and 61 of 100.
+        assert_eq!(small["contrast_measured"], "true", "{small:?}");
+        assert_eq!(num(small, "clustered"), 0.0, "{small:?}");
         if series == "MD 2D" {
             assert_eq!(num(big, "clustered"), num(big, "runs"), "{big:?}");
         }

@@ -312,7 +312,7 @@ fn run_dsmc<V: WireVector>(s: &Scene, k: u32) -> anyhow::Result<(RunAnalysis, Ru
 
 /// First tau >= 10 where delta/n_H above the run's warm-up noise floor reaches
 /// [`CONTRAST`](crate::analysis::derived::CONTRAST); None when it never does or the
-/// contrast is not measured (NaN rows, as 3D's without a density field).
+/// contrast is not measured (NaN rows).
 fn onset(r: &RunAnalysis) -> Option<f64> {
     use crate::analysis::derived::{CONTRAST, above_noise};
     let floor = r.elastic_mean(|s| s.delta).unwrap_or(0.0);
