@@ -47,12 +47,12 @@ impl Analyzer {
 }
 
 /// The (scene, engine) groups of a ledger and the copies that stand for their runs
-/// (every run that is measured: 2D and 3D alike).
+/// (2D and 3D alike).
 pub fn groups(
     ledger: &Ledger<run::RunAnalysis>,
 ) -> BTreeMap<(String, String), Vec<&run::RunAnalysis>> {
     let mut g: BTreeMap<(String, String), Vec<&run::RunAnalysis>> = BTreeMap::new();
-    for (rk, c) in ledger.chosen_all().filter(|(_, c)| c.tally.measured()) {
+    for (rk, c) in ledger.chosen_all() {
         g.entry((rk.scene.to_string(), rk.engine.to_string()))
             .or_default()
             .push(&c.tally);

@@ -140,11 +140,6 @@ impl Maps {
 }
 
 impl RunAnalysis {
-    /// Whether this run is measured: every run is, 2D and 3D.
-    pub fn measured(&self) -> bool {
-        true
-    }
-
     /// The run's dimension (2 until its run start is seen).
     pub fn dim(&self) -> Dim {
         self.start

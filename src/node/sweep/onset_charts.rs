@@ -202,9 +202,8 @@ fn tau_cl_chart(points: &[Point], all: &[Series]) -> Chart {
         });
     }
     Chart {
-        title:
-            "Clustering onset τ_cl (δ/n_H = 0.5) against the box; 3D has no density contrast yet"
-                .into(),
+        title: "Clustering onset τ_cl (density contrast above noise reaches 0.5) against the box"
+            .into(),
         x: "box side L/λ_H".into(),
         y: "τ_cl".into(),
         log_x: false,
