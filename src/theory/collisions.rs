@@ -5,7 +5,7 @@
 //! [`Dim::phi_mean_elastic_over_pi`], [`Dim::p_b_elastic`], [`Dim::b_mean_elastic`],
 //! [`Dim::b2_mean_elastic`] and [`Dim::gamma_finite_n`]. φ is what the analysis measures (the
 //! lab-frame angle in [0, π] between v_i and v_j, not the angle between g and σ̂), and |b| is
-//! (σ/2)|sin χ| with χ the angle between g and σ̂, as in `src/analysis/collisions.rs`.
+//! (σ/2)|sin χ| with χ the angle between g and σ̂, as in `src/analysis/collisions/`.
 //! Sources: theory.md §5 (d = 2) and §10.5 (d = 3).
 
 use super::Dim;
