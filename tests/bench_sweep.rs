@@ -3,9 +3,12 @@
 
 use crate::procs::bin;
 
-/// The rows of a points.csv as (header -> value) maps.
-fn rows(path: &std::path::Path) -> Vec<std::collections::BTreeMap<String, String>> {
-    let text = std::fs::read_to_string(path).expect("points.csv");
+type Row = std::collections::BTreeMap<String, String>;
+
+/// The rows of a CSV file as (header -> value) maps, each line split into its values by
+/// `split`.
+fn csv_rows(path: &std::path::Path, split: fn(&str) -> Vec<String>) -> Vec<Row> {
+    let text = std::fs::read_to_string(path).expect("csv file");
     let mut lines = text.lines();
     let head: Vec<String> = lines
         .next()
@@ -15,17 +18,25 @@ fn rows(path: &std::path::Path) -> Vec<std::collections::BTreeMap<String, String
         .collect();
     lines
         .map(|l| {
-            // The last column (warnings) is quoted and may hold commas.
-            let (plain, quoted) = l.split_once(",\"").expect("warnings column");
-            let mut v: Vec<String> = plain.split(',').map(String::from).collect();
-            v.push(quoted.trim_end_matches('"').into());
+            let v = split(l);
             assert_eq!(v.len(), head.len(), "{l}");
             head.iter().cloned().zip(v).collect()
         })
         .collect()
 }
 
-fn num(r: &std::collections::BTreeMap<String, String>, k: &str) -> f64 {
+/// The rows of a points.csv as (header -> value) maps.
+fn rows(path: &std::path::Path) -> Vec<Row> {
+    csv_rows(path, |l| {
+        // The last column (warnings) is quoted and may hold commas.
+        let (plain, quoted) = l.split_once(",\"").expect("warnings column");
+        let mut v: Vec<String> = plain.split(',').map(String::from).collect();
+        v.push(quoted.trim_end_matches('"').into());
+        v
+    })
+}
+
+fn num(r: &Row, k: &str) -> f64 {
     r[k].parse()
         .unwrap_or_else(|_| panic!("{k} = {:?} in {r:?}", r[k]))
 }
@@ -303,22 +314,8 @@ fn a_scaling_baseline_runs_each_point_beside_this_build() {
 }
 
 /// The onset sweep's rows of onset.csv as (header -> value) maps.
-fn onset_rows(path: &std::path::Path) -> Vec<std::collections::BTreeMap<String, String>> {
-    let text = std::fs::read_to_string(path).expect("onset.csv");
-    let mut lines = text.lines();
-    let head: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    lines
-        .map(|l| {
-            let v: Vec<String> = l.split(',').map(String::from).collect();
-            assert_eq!(v.len(), head.len(), "{l}");
-            head.iter().cloned().zip(v).collect()
-        })
-        .collect()
+fn onset_rows(path: &std::path::Path) -> Vec<Row> {
+    csv_rows(path, |l| l.split(',').map(String::from).collect())
 }
 
 #[test]

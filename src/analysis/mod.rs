@@ -3,7 +3,7 @@
 //! Owns: the estimators ([`fields`] per snapshot, [`collisions`] per Delta tau
 //! interval), per-run accumulation ([`run`]), grouping by scene and engine
 //! ([`Analyzer`]), run-averaged tables ([`table`]), the derived numbers ([`derived`],
-//! [`summary`]) and the field maps of each snapshot ([`maps`]). Must not touch: transport or files; it sees decoded messages only, so
+//! [`summary`]) and the field maps of each snapshot ([`maps`]; of a 3D one, [`maps3`]). Must not touch: transport or files; it sees decoded messages only, so
 //! that the live path and the recording path run the same code. Which messages count,
 //! and which copy of a run stands for it, is the [`crate::protocol::ledger`]'s.
 

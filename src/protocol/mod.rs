@@ -35,8 +35,8 @@
 //! `CollisionBatch::dimension`, [`Header::version`]); the blobs are read through
 //! `Snapshot::points` and `CollisionBatch::records`, typed by the reader's dimension
 //! ([`blob::WireVector`]), so a 2D reader gets one line about a 3D body, never a misread.
-//! 3D runs send no reduced snapshots (the 30 x 30 grid is the 2D analysis'; 3D analysis
-//! comes later): a v2 cells message does not decode.
+//! 3D runs send no reduced snapshots (the 30 x 30 grid is the 2D analysis'; a 3D run's
+//! cubic field grid is built from its full snapshots): a v2 cells message does not decode.
 
 pub mod audit;
 pub mod blob;

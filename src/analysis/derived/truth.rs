@@ -20,10 +20,39 @@ fn stats(v: &[f64]) -> (f64, f64, f64) {
 /// The growth rate put into the fields (the paper's MD s_n at n = 0.0125).
 const RATE: f64 = 0.163;
 
+/// Fits both s_n estimators to each of `runs` (30 runs of fields with the known
+/// [`RATE`]) and asserts: at least 28 fits each, the corrected estimator's mean within 3
+/// SE of the truth (SE from the runs' own scatter), the literal one biased low by more.
+fn recovers_the_rate(what: &str, runs: &[RunAnalysis]) {
+    let fit = |f: &dyn Fn(&RunAnalysis) -> Option<growth::Fit>| -> Vec<f64> {
+        runs.iter().filter_map(f).map(|f| f.rate).collect()
+    };
+    let c = fit(&|r| growth::corrected(r, 5.0));
+    let l = fit(&|r| growth::literal(r, 45.0, 5.0));
+    assert!(
+        c.len() >= 28 && l.len() >= 28,
+        "{what}: fits {} {}",
+        c.len(),
+        l.len()
+    );
+    let ((cm, csd, cse), (lm, _, lse)) = (stats(&c), stats(&l));
+    eprintln!(
+        "{what}: s_n_corrected {cm:.4} +- {cse:.4} (sd {csd:.4}, bias {:+.1} %), \
+         s_n literal {lm:.4} +- {lse:.4} (bias {:+.1} %)",
+        100.0 * (cm / RATE - 1.0),
+        100.0 * (lm / RATE - 1.0)
+    );
+    assert!(
+        (cm - RATE).abs() < 3.0 * cse,
+        "{what}: corrected {cm} +- {cse}"
+    );
+    assert!(lm < RATE - 3.0 * lse, "{what}: literal {lm} +- {lse}");
+}
+
 #[test]
 fn s_n_corrected_recovers_the_growth_rate_of_noisy_fields() {
-    // 30 runs per particle number; per-run SDs of the corrected rate measured at 0.036,
-    // 0.017, 0.0025 (SE of the 30-run mean 0.0066, 0.0031, 0.00046): the corrected
+    // 30 runs per particle number; per-run SDs of the corrected rate measured at 0.042,
+    // 0.016, 0.0024 (SE of the 30-run mean 0.0077, 0.0030, 0.00044): the corrected
     // estimator must be within 3 SE of the truth. The paper's literal fit from tau* (45
     // here: the cluster amplitude is 0.15 there) reads the noise maximum of 900 cells
     // first and is biased low by far more than 3 SE.
@@ -31,34 +60,7 @@ fn s_n_corrected_recovers_the_growth_rate_of_noisy_fields() {
         let runs: Vec<RunAnalysis> = (0..30)
             .map(|s| clusters(Growth::paper(n, RATE), seed + s))
             .collect();
-        let c: Vec<f64> = runs
-            .iter()
-            .filter_map(|r| growth::corrected(r, 5.0))
-            .map(|f| f.rate)
-            .collect();
-        let l: Vec<f64> = runs
-            .iter()
-            .filter_map(|r| growth::literal(r, 45.0, 5.0))
-            .map(|f| f.rate)
-            .collect();
-        assert!(
-            c.len() >= 28 && l.len() >= 28,
-            "N {n}: fits {} {}",
-            c.len(),
-            l.len()
-        );
-        let ((cm, csd, cse), (lm, _, lse)) = (stats(&c), stats(&l));
-        eprintln!(
-            "N {n}: s_n_corrected {cm:.4} +- {cse:.4} (sd {csd:.4}, bias {:+.1} %), \
-             s_n literal {lm:.4} +- {lse:.4} (bias {:+.1} %)",
-            100.0 * (cm / RATE - 1.0),
-            100.0 * (lm / RATE - 1.0)
-        );
-        assert!(
-            (cm - RATE).abs() < 3.0 * cse,
-            "N {n}: corrected {cm} +- {cse}"
-        );
-        assert!(lm < RATE - 3.0 * lse, "N {n}: literal {lm} +- {lse}");
+        recovers_the_rate(&format!("N {n}"), &runs);
     }
 }
 
@@ -67,50 +69,17 @@ fn s_n_corrected_recovers_the_growth_rate_of_noisy_fields_on_the_3d_grid() {
     // The same fields on the cubic grid of a 3D scene with N = 149000 real spheres
     // (`nodes/3d-dsmc-unstable.toml`: grid_side_3d gives 20 an axis, 8000 cells), read
     // with MD's count (18.6 a cell) and with that DSMC scene's 1.31e6 simulated spheres
-    // (164 a cell). 30 runs each; the corrected estimator must be within 3 SE of the
-    // truth (SE from the runs' own scatter), and the literal one biased low.
+    // (164 a cell); per-run SDs of the corrected rate measured at 0.046 and 0.011.
     let side = crate::analysis::fields::grid_side_3d(149000.0);
     assert_eq!(side, 20);
     for (n, seed) in [(149000.0, 5000u64), (1.31072e6, 6000)] {
         let runs: Vec<RunAnalysis> = (0..30)
             .map(|s| {
-                super::synthetic::clusters_on::<glam::DVec3>(Growth::paper(n, RATE), side, seed + s)
+                let g = Growth::paper(n, RATE);
+                super::synthetic::clusters_on::<glam::DVec3>(g, side, seed + s)
             })
             .collect();
-        let c: Vec<f64> = runs
-            .iter()
-            .filter_map(|r| growth::corrected(r, 5.0))
-            .map(|f| f.rate)
-            .collect();
-        let l: Vec<f64> = runs
-            .iter()
-            .filter_map(|r| growth::literal(r, 45.0, 5.0))
-            .map(|f| f.rate)
-            .collect();
-        let b = runs[0].elastic_mean(|s| s.n_max - 1.0).unwrap_or(f64::NAN);
-        eprintln!(
-            "3D N {n}: noise level b {b:.3}, fits {} {}",
-            c.len(),
-            l.len()
-        );
-        assert!(
-            c.len() >= 28 && l.len() >= 28,
-            "N {n}: fits {} {}",
-            c.len(),
-            l.len()
-        );
-        let ((cm, csd, cse), (lm, _, lse)) = (stats(&c), stats(&l));
-        eprintln!(
-            "3D N {n}: s_n_corrected {cm:.4} +- {cse:.4} (sd {csd:.4}, bias {:+.1} %), \
-             s_n literal {lm:.4} +- {lse:.4} (bias {:+.1} %)",
-            100.0 * (cm / RATE - 1.0),
-            100.0 * (lm / RATE - 1.0)
-        );
-        assert!(
-            (cm - RATE).abs() < 3.0 * cse,
-            "N {n}: corrected {cm} +- {cse}"
-        );
-        assert!(lm < RATE - 3.0 * lse, "N {n}: literal {lm} +- {lse}");
+        recovers_the_rate(&format!("3D N {n}"), &runs);
     }
 }
 

@@ -10,13 +10,11 @@ use crate::config::{Dimension, EngineKind, Scene};
 use crate::engine::dsmc::{DsmcCore, DsmcReport, Model, Outcome};
 use crate::engine::{Observer, Vector};
 use crate::node::engines::md::{Both, Collector};
-use crate::node::progress;
 use anyhow::Context;
 use glam::{DVec2, DVec3};
 use serde::Serialize;
 use std::path::Path;
 use std::process::ExitCode;
-use std::time::Instant;
 
 /// Arguments of `gran-node dsmc`.
 #[derive(Debug, clap::Args)]
@@ -104,14 +102,7 @@ where
     let mut dsmc = DsmcCore::<V>::new(p);
     let (model, why) = dsmc.model().clone();
     eprintln!("{} run {k}: DSMC model {}", scene.name, why);
-    let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
-    let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
-    let start = Instant::now();
-    let mut c = Collector {
-        rows: Vec::new(),
-        bar,
-        start,
-    };
+    let mut c = Collector::for_run(scene, k, p.warmup_tau + p.tau_max, p.snapshot_every);
     let report = match bus {
         None => dsmc.run(&mut c),
         Some((s, watch, queue)) => {
@@ -125,7 +116,7 @@ where
         }
     };
     c.bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
+    let wall = c.start.elapsed().as_secs_f64();
     println!("{}", summary_line(scene, k, &report, model, wall));
     for w in &report.warnings {
         eprintln!("gran-node: warning: {} run {k}: {w}", scene.name);

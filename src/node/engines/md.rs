@@ -68,6 +68,19 @@ pub(super) struct Collector {
     pub(super) start: Instant,
 }
 
+impl Collector {
+    /// A collector whose bar counts the snapshots of replica `k` of `scene`: one every
+    /// `every` over `tau` (warm-up and inelastic part), the one at the start included.
+    pub(super) fn for_run(scene: &Scene, k: u32, tau: f64, every: f64) -> Self {
+        let snapshots = (tau / every).floor() as u64 + 1;
+        Collector {
+            rows: Vec::new(),
+            bar: progress::run_bar(&format!("{} run {k}", scene.name), snapshots),
+            start: Instant::now(),
+        }
+    }
+}
+
 impl<V: Vector> Observer<V> for Collector {
     fn on_snapshot(&mut self, s: &Snapshot<'_, V>) -> Control {
         self.rows.push(Row {
@@ -152,14 +165,7 @@ where
     let p = scene.md_params(k);
     let mut md =
         MdCore::<V>::new(p).with_context(|| format!("{}: run {k}", scene.path.display()))?;
-    let snapshots = ((p.warmup_tau + p.tau_max) / p.snapshot_every).floor() as u64 + 1;
-    let bar = progress::run_bar(&format!("{} run {k}", scene.name), snapshots);
-    let start = Instant::now();
-    let mut c = Collector {
-        rows: Vec::new(),
-        bar,
-        start,
-    };
+    let mut c = Collector::for_run(scene, k, p.warmup_tau + p.tau_max, p.snapshot_every);
     let report = match bus {
         None => md.run(&mut c),
         Some((s, watch, queue)) => {
@@ -174,7 +180,7 @@ where
         }
     };
     c.bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
+    let wall = c.start.elapsed().as_secs_f64();
     println!("{}", summary_line(scene, k, &report, wall));
     if let Outcome::Collapsed(info) = report.outcome {
         eprintln!("gran-node: {}: run {k}: {info}", scene.path.display());

@@ -259,21 +259,19 @@ mod tests {
         let (n, l, configs) = (500, 30.0, 300);
         let mut r2 = 0.0;
         let mut r3 = 0.0;
+        // R of one uncorrelated configuration: uniform positions, Gaussian velocities.
+        fn one<V: Vector>(g: &mut rand_xoshiro::Xoshiro256PlusPlus, n: usize, l: f64) -> f64 {
+            let p: Vec<V> = (0..n)
+                .map(|_| V::from_fn(|_| g.random::<f64>() * l))
+                .collect();
+            let v: Vec<V> = (0..n)
+                .map(|_| V::from_fn(|_| g.sample(StandardNormal)))
+                .collect();
+            ratio(&p, &v, l)
+        }
         for _ in 0..configs {
-            let p2: Vec<DVec2> = (0..n)
-                .map(|_| DVec2::from_fn(|_| g.random::<f64>() * l))
-                .collect();
-            let v2: Vec<DVec2> = (0..n)
-                .map(|_| DVec2::from_fn(|_| g.sample(StandardNormal)))
-                .collect();
-            r2 += ratio(&p2, &v2, l) / f64::from(configs);
-            let p3: Vec<DVec3> = (0..n)
-                .map(|_| DVec3::from_fn(|_| g.random::<f64>() * l))
-                .collect();
-            let v3: Vec<DVec3> = (0..n)
-                .map(|_| DVec3::from_fn(|_| g.sample(StandardNormal)))
-                .collect();
-            r3 += ratio(&p3, &v3, l) / f64::from(configs);
+            r2 += one::<DVec2>(&mut g, n, l) / f64::from(configs);
+            r3 += one::<DVec3>(&mut g, n, l) / f64::from(configs);
         }
         assert!((r2 - 1.0).abs() < 4.0 / (2.0 * 300f64).sqrt(), "2D {r2}");
         assert!((r3 - 1.0).abs() < 4.0 / (6.0 * 300f64).sqrt(), "3D {r3}");
